@@ -3,6 +3,9 @@
 //! * [`qp`]: a dense **dual active-set** convex QP solver (Goldfarb–Idnani / DAQP
 //!   style) with a proximal-point outer loop for semidefinite `P`, warm starts and a
 //!   workspace that is allocated once. See the module docs for why this method.
+//! * [`miqp`]: branch and bound for mixed-integer convex QPs on top of [`qp`]:
+//!   presolve, equality elimination, reliability branching, warm-started nodes
+//!   with a dual-bound cutoff, and a fixed-size node pool.
 //! * [`mps`]: MPS/QPS reader and writer (free and fixed format).
 //!
 //! Problem form (see [`QpProblem`]):
@@ -20,6 +23,7 @@ extern crate alloc;
 
 pub mod clock;
 pub mod error;
+pub mod miqp;
 pub mod mps;
 pub mod problem;
 pub mod qp;
@@ -31,6 +35,6 @@ pub use clock::Clock;
 pub use clock::StdClock;
 pub use error::Error;
 pub use problem::{QpProblem, VarKind};
-pub use qp::QpSolver;
+pub use qp::{QpSolver, WarmState};
 pub use settings::{Settings, SettingsBuilder};
 pub use solution::{Solution, Status};

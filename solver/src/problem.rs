@@ -104,6 +104,48 @@ impl QpProblem {
         f
     }
 
+    /// Replace any of the bounds after checking lengths, NaN and order against the
+    /// bounds that will result; nothing changes on `Err`. No allocation (solvers call
+    /// it every MPC sample).
+    pub(crate) fn replace_bounds(
+        &mut self,
+        l: Option<&[f64]>,
+        u: Option<&[f64]>,
+        lb: Option<&[f64]>,
+        ub: Option<&[f64]>,
+    ) -> Result<(), Error> {
+        let (n, m) = (self.n(), self.m());
+        for (what, v, len) in [("l", l, m), ("u", u, m), ("lb", lb, n), ("ub", ub, n)] {
+            if let Some(v) = v {
+                if v.len() != len {
+                    return Err(Error::DimensionMismatch { what, expected: len, found: v.len() });
+                }
+                if let Some(index) = v.iter().position(|t| t.is_nan()) {
+                    return Err(Error::NonFinite { what, index, value: v[index] });
+                }
+            }
+        }
+        let pick = |new: Option<&[f64]>, old: &[f64], i: usize| new.map_or(old[i], |v| v[i]);
+        let at = |e: Error, index: usize| match e {
+            Error::InvalidBounds { what, lower, upper, .. } => Error::InvalidBounds { what, index, lower, upper },
+            other => other,
+        };
+        for i in 0..m {
+            let (lo, hi) = (pick(l, &self.l, i), pick(u, &self.u, i));
+            check_bounds("row bounds l/u", &[lo], &[hi]).map_err(|e| at(e, i))?;
+        }
+        for j in 0..n {
+            let (lo, hi) = (pick(lb, &self.lb, j), pick(ub, &self.ub, j));
+            check_bounds("variable bounds lb/ub", &[lo], &[hi]).map_err(|e| at(e, j))?;
+        }
+        for (src, dst) in [(l, &mut self.l), (u, &mut self.u), (lb, &mut self.lb), (ub, &mut self.ub)] {
+            if let Some(v) = src {
+                dst.copy_from_slice(v);
+            }
+        }
+        Ok(())
+    }
+
     /// Check dimensions, finiteness, bound order and symmetry of P.
     pub fn validate(&self) -> Result<(), Error> {
         let n = self.n();

@@ -13,6 +13,9 @@ pub enum Status {
     MaxIterations,
     TimeLimit,
     NumericalError,
+    /// Only with a cutoff set ([`crate::QpSolver::set_cutoff`]): the dual bound reached
+    /// the cutoff, so the optimum is at least that; `x` is not a solution.
+    Cutoff,
 }
 
 impl Status {
@@ -25,6 +28,7 @@ impl Status {
             Status::MaxIterations => "max_iterations",
             Status::TimeLimit => "time_limit",
             Status::NumericalError => "numerical_error",
+            Status::Cutoff => "cutoff",
         }
     }
 }

@@ -2,3 +2,4 @@
 //! holds what they share: random problem generators with known answers.
 
 pub mod planted;
+pub mod miqp_gen;

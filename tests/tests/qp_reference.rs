@@ -24,7 +24,6 @@ const KNOWN_FAILURES: &[(&str, &str)] = &[
     ("QSCORPIO", "iteration limit far from the optimum: ILL_GRAM"),
     ("QCAPRI", "objective right to 3e-13 but the proximal rounds never certify it within 20 000 iterations"),
     ("QFFFFF80", "iteration limit with the objective within 7e-7, never certified (more iterations drift away): ILL_GRAM"),
-    ("QPCBOEI2", "objective right to 1e-15 but a skipped (redundant-looking) row stays violated; refused as numerical_error"),
 ];
 
 /// Problems whose reference status is not "optimal" for a convex solver: VALUES is

@@ -42,6 +42,18 @@ impl Gram {
         self.k = 0;
     }
 
+    /// Become a copy of `other` (same capacity); copies only the rows in use.
+    pub(crate) fn copy_from(&mut self, other: &Gram) {
+        debug_assert_eq!(self.cap, other.cap);
+        let k = other.k.min(self.cap);
+        for i in 0..k {
+            let r = i * self.cap;
+            self.l[r..r + i + 1].copy_from_slice(&other.l[r..r + i + 1]);
+        }
+        self.d[..k].copy_from_slice(&other.d[..k]);
+        self.k = k;
+    }
+
     /// Append the row `[g, gamma]` (g = G's new off-diagonal column, gamma its diagonal).
     /// A pivot below `eps_pivot * gamma` marks dependence; the caller then uses
     /// [`Gram::dependency`] before anything else changes.

@@ -123,8 +123,44 @@ pub struct QpSolver {
     force_prox: bool,
     /// (P̄ + εI)⁻¹, dense row-major.
     hinv: Vec<f64>,
+    /// Stop once the dual bound reaches this (scaled objective units, c0 removed).
+    cutoff_scaled: f64,
+    /// Bumped whenever H⁻¹ or the constraint data change: a [`WarmState`] taken
+    /// before holds a Gram factor of other matrices.
+    factor_gen: u64,
     ws: Workspace,
     sol: Solution,
+}
+
+/// A copy of a solver's working set and its Gram factor, taken with
+/// [`QpSolver::save_warm_state`] and put back with [`QpSolver::restore_warm_state`].
+/// Branch and bound uses it to return to a parent after solving a child (strong
+/// branching, dives) without refactorising. Sized once by [`WarmState::new`].
+#[derive(Debug, Clone)]
+pub struct WarmState {
+    gram: Gram,
+    w: Vec<usize>,
+    side: Vec<Side2>,
+    mu: Vec<f64>,
+    xk: Vec<f64>,
+    have_x: bool,
+    gen: u64,
+}
+
+impl WarmState {
+    /// Buffers for snapshots of `solver` (or any solver of the same size).
+    pub fn new(solver: &QpSolver) -> Self {
+        let n = solver.n;
+        Self {
+            gram: Gram::new(n),
+            w: Vec::with_capacity(n),
+            side: Vec::with_capacity(n),
+            mu: Vec::with_capacity(n),
+            xk: vec![0.0; n],
+            have_x: false,
+            gen: u64::MAX,
+        }
+    }
 }
 
 /// Everything the iterations touch, sized at setup.
@@ -287,6 +323,8 @@ impl QpSolver {
             eps: 0.0,
             force_prox: false,
             hinv: vec![0.0; n * n],
+            cutoff_scaled: f64::INFINITY,
+            factor_gen: 0,
             ws: Workspace::new(n, m),
             sol: Solution {
                 status: Status::NumericalError,
@@ -474,6 +512,70 @@ impl QpSolver {
 
     // ----- warm start -----
 
+    /// Stop a solve with [`Status::Cutoff`] as soon as its dual bound proves that the
+    /// optimum is at least `cutoff` (objective units, constant included). `None`
+    /// switches it off. The bound exists only when `P` is definite (no proximal
+    /// rounds); otherwise the cutoff is ignored.
+    pub fn set_cutoff(&mut self, cutoff: Option<f64>) {
+        self.cutoff_scaled = match cutoff {
+            Some(c) if !c.is_nan() => (c - self.orig.c0) * self.scaling.c,
+            _ => f64::INFINITY,
+        };
+    }
+
+    /// The current working set (what the next solve starts from), written into `out`
+    /// in the format of [`Solution::working_set`]; no allocation when `out` has room.
+    pub fn working_set(&self, out: &mut Vec<(usize, ActiveBound)>) {
+        out.clear();
+        for t in 0..self.ws.w.len() {
+            out.push((self.ws.w[t], active_bound(self.ws.side[t])));
+        }
+    }
+
+    /// Copy the working set, its multipliers and Gram factor into `out`; no allocation.
+    pub fn save_warm_state(&self, out: &mut WarmState) {
+        out.gram.copy_from(&self.ws.gram);
+        out.w.clear();
+        out.w.extend_from_slice(&self.ws.w);
+        out.side.clear();
+        out.side.extend_from_slice(&self.ws.side);
+        out.mu.clear();
+        out.mu.extend_from_slice(&self.ws.mu);
+        out.xk.copy_from_slice(&self.ws.xk);
+        out.have_x = self.ws.have_x;
+        out.gen = self.factor_gen;
+    }
+
+    /// Put back a state saved from this solver. The data (P, A) must not have changed
+    /// since; bounds may have. Members whose bound is no longer finite, or whose side
+    /// no longer exists, are dropped as in [`QpSolver::update_bounds`].
+    pub fn restore_warm_state(&mut self, st: &WarmState) {
+        self.ws.clear_working_set();
+        if st.gen != self.factor_gen {
+            // Saved before P or A changed: rebuild the factor of the same members.
+            for (t, &i) in st.w.iter().enumerate() {
+                if self.bound(i, st.side[t]).is_finite() {
+                    self.push_constraint(i, st.side[t], st.mu[t]);
+                }
+            }
+            self.ws.xk.copy_from_slice(&st.xk);
+            self.ws.have_x = st.have_x;
+            self.retype_working_set();
+            return;
+        }
+        self.ws.gram.copy_from(&st.gram);
+        for (t, &i) in st.w.iter().enumerate() {
+            self.ws.pos[i] = t;
+        }
+        self.ws.w.extend_from_slice(&st.w);
+        self.ws.side.extend_from_slice(&st.side);
+        self.ws.mu.extend_from_slice(&st.mu);
+        self.ws.bhat.resize(st.w.len(), 0.0);
+        self.ws.xk.copy_from_slice(&st.xk);
+        self.ws.have_x = st.have_x;
+        self.retype_working_set();
+    }
+
     /// Forget the working set and the primal guess: the next solve starts cold.
     pub fn reset_warm_start(&mut self) {
         self.ws.clear_working_set();
@@ -593,35 +695,15 @@ impl QpSolver {
         lb: Option<&[f64]>,
         ub: Option<&[f64]>,
     ) -> Result<(), Error> {
-        let (n, m) = (self.n, self.m);
-        // Validate against the bounds that will result, without copying anything (this
-        // runs every MPC sample).
-        for (what, v, len) in [("l", l, m), ("u", u, m), ("lb", lb, n), ("ub", ub, n)] {
-            if let Some(v) = v {
-                if v.len() != len {
-                    return Err(Error::DimensionMismatch { what, expected: len, found: v.len() });
-                }
-                if let Some(index) = v.iter().position(|t| t.is_nan()) {
-                    return Err(Error::NonFinite { what, index, value: v[index] });
-                }
-            }
-        }
-        let pick = |new: Option<&[f64]>, old: &[f64], i: usize| new.map_or(old[i], |v| v[i]);
-        for i in 0..m {
-            let (lo, hi) = (pick(l, &self.orig.l, i), pick(u, &self.orig.u, i));
-            crate::problem::check_bounds("row bounds l/u", &[lo], &[hi]).map_err(|e| with_index(e, i))?;
-        }
-        for j in 0..n {
-            let (lo, hi) = (pick(lb, &self.orig.lb, j), pick(ub, &self.orig.ub, j));
-            crate::problem::check_bounds("variable bounds lb/ub", &[lo], &[hi]).map_err(|e| with_index(e, j))?;
-        }
-        for (src, dst) in [(l, &mut self.orig.l), (u, &mut self.orig.u), (lb, &mut self.orig.lb), (ub, &mut self.orig.ub)] {
-            if let Some(v) = src {
-                dst.copy_from_slice(v);
-            }
-        }
+        self.orig.replace_bounds(l, u, lb, ub)?;
         self.scale_bounds();
-        // Re-type the working set against the new bounds.
+        self.retype_working_set();
+        Ok(())
+    }
+
+    /// Re-type the working set against the current bounds: equal bounds become
+    /// equalities, members whose bound vanished leave, wrong-signed multipliers reset.
+    fn retype_working_set(&mut self) {
         let mut t = 0;
         while t < self.ws.w.len() {
             let i = self.ws.w[t];
@@ -650,7 +732,6 @@ impl QpSolver {
             }
             t += 1;
         }
-        Ok(())
     }
 
     /// Replace the values of P (same sparsity pattern, CSC order of the original).
@@ -661,10 +742,13 @@ impl QpSolver {
         probe.p.val_mut().copy_from_slice(values);
         probe.validate()?;
         let old = core::mem::replace(&mut self.orig, probe);
+        // Definiteness is judged afresh: the old P may have needed the proximal term.
+        let old_force = core::mem::replace(&mut self.force_prox, false);
         self.load_scaled_p();
         if let Err(e) = self.refactorize() {
             // Refused (e.g. not convex): put the previous data and factorisation back.
             self.orig = old;
+            self.force_prox = old_force;
             self.load_scaled_p();
             self.refactorize()?;
             return Err(e);
@@ -686,7 +770,9 @@ impl QpSolver {
         self.a.gather_values(self.orig.a.val());
         let (e, d) = (self.scaling.e.clone(), self.scaling.d.clone());
         self.a.scale(&e, &d);
-        self.refactorize()
+        // H depends on P alone: only the Gram factor of the working set changes.
+        self.rebuild_gram();
+        Ok(())
     }
 
     fn factorize_with_prox(&mut self) -> Result<(), Error> {
@@ -696,13 +782,19 @@ impl QpSolver {
 
     fn refactorize(&mut self) -> Result<(), Error> {
         self.factorize()?;
+        self.rebuild_gram();
+        Ok(())
+    }
+
+    /// Refactor the working set's Gram matrix from scratch (after a data change).
+    fn rebuild_gram(&mut self) {
+        self.factor_gen += 1;
         let members: Vec<(usize, Side2, f64)> =
             (0..self.ws.w.len()).map(|t| (self.ws.w[t], self.ws.side[t], self.ws.mu[t])).collect();
         self.ws.clear_working_set();
         for (i, side, mu) in members {
             self.push_constraint(i, side, mu);
         }
-        Ok(())
     }
 
     // ----- the solve -----
@@ -754,7 +846,12 @@ impl QpSolver {
             };
             self.ws.have_x = true;
             if !prox {
-                return (if clean { Status::Optimal } else { Status::NumericalError }, iters);
+                // A constraint that sat out may still be violated by more than the
+                // (tight) working tolerance; `finish` accepts the point only if the
+                // original data confirm it to ACCEPT_TOL, and says numerical_error
+                // otherwise.
+                let _ = clean;
+                return (Status::Optimal, iters);
             }
             // A settled working set: solve the original problem on it exactly.
             if self.settings.polish && clean && round > 0 && self.ws.changes == changes_before {
@@ -812,6 +909,8 @@ impl QpSolver {
         let bland_after = *iters + 4 * (m + n) + 100;
         let mut last_added = NONE;
         self.ws.add_count.iter_mut().for_each(|c| *c = 0);
+        // A call that ended early (cutoff, infeasible, limit) can leave flags behind.
+        self.ws.skip.iter_mut().for_each(|v| *v = false);
         loop {
             let bland = *iters >= bland_after;
             *iters += 1;
@@ -890,6 +989,11 @@ impl QpSolver {
                 }
                 self.primal_from_mu();
             }
+            // x minimises the Lagrangian at a dual-feasible μ with C_W x = b_W, so
+            // f(x) is a lower bound on the optimum: stop once it reaches the cutoff.
+            if self.eps == 0.0 && self.cutoff_scaled.is_finite() && self.scaled_objective() >= self.cutoff_scaled {
+                return Inner::Limit(Status::Cutoff);
+            }
             // Most violated constraint (equalities first).
             self.a.matvec(&self.ws.x, &mut self.ws.ax);
             let mut best = NONE;
@@ -960,6 +1064,16 @@ impl QpSolver {
                 }
             }
         }
+    }
+
+    /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
+    fn scaled_objective(&mut self) -> f64 {
+        self.p.matvec(&self.ws.x, &mut self.ws.tmp_n);
+        let mut f = 0.0;
+        for j in 0..self.n {
+            f += self.ws.x[j] * (0.5 * self.ws.tmp_n[j] + self.q[j]);
+        }
+        f
     }
 
     /// x = −H⁻¹ (f + C_Wᵀ μ).
@@ -1285,12 +1399,7 @@ impl QpSolver {
             } else {
                 sol.z[i - m] = mu / (sc.c * sc.d[i - m]);
             }
-            let b = match self.ws.side[t] {
-                Side2::Lower => ActiveBound::Lower,
-                Side2::Upper => ActiveBound::Upper,
-                Side2::Equal => ActiveBound::Equality,
-            };
-            sol.working_set.push((i, b));
+            sol.working_set.push((i, active_bound(self.ws.side[t])));
         }
         // Residuals on the original problem.
         let orig = &self.orig;
@@ -1349,7 +1458,59 @@ impl QpSolver {
                 sol.status = Status::NumericalError;
             }
         }
+        // An infeasible problem drives the multipliers of a dual method to infinity;
+        // when the iterations end without a verdict, the multipliers may already be
+        // a Farkas certificate. Checked on the original data, it is a proof.
+        if matches!(sol.status, Status::NumericalError | Status::MaxIterations) && farkas_certificate(orig, &sol.y, &sol.z, &mut self.ws.tmp_n) {
+            sol.status = Status::PrimalInfeasible;
+        }
     }
+}
+
+/// Whether (y, z) proves `l ≤ Ax ≤ u, lb ≤ x ≤ ub` infeasible: `Aᵀy + z ≈ 0` while the
+/// support `Σ u_i y_i⁺ + l_i y_i⁻ + Σ ub_j z_j⁺ + lb_j z_j⁻ < 0` (OSQP's test, both
+/// relative to ‖(y, z)‖∞). `work` has length n.
+fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> bool {
+    const EPS_INF: f64 = 1e-7;
+    let norm = y.iter().chain(z).fold(0.0f64, |a, v| a.max(v.abs()));
+    if !(norm > 0.0) || !norm.is_finite() {
+        return false;
+    }
+    let mut support = 0.0;
+    let terms = y.iter().zip(p.l.iter().zip(&p.u)).chain(z.iter().zip(p.lb.iter().zip(&p.ub)));
+    for (&d, (&lo, &hi)) in terms {
+        let d = d / norm;
+        if d > 0.0 {
+            support += d * hi;
+        } else if d < 0.0 {
+            support += d * lo;
+        }
+    }
+    if !(support < -EPS_INF) {
+        return false;
+    }
+    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
+    for j in 0..p.n() {
+        let mut s = z[j] / norm;
+        for k in cp[j]..cp[j + 1] {
+            s += av[k] * y[ri[k]] / norm;
+        }
+        work[j] = s;
+    }
+    // For feasible x, rᵀx = yᵀAx + zᵀx ≤ support with r = Aᵀy + z: a contradiction
+    // when |rᵀx| is surely below −support. Bound |rᵀx| by the box; a column without
+    // a finite box must have r_j ≈ 0.
+    let mut slack = 0.0;
+    for j in 0..p.n() {
+        let r = work[j].abs();
+        let xm = p.lb[j].abs().max(p.ub[j].abs());
+        if xm.is_finite() {
+            slack += r * xm;
+        } else if r > 1e-13 {
+            return false;
+        }
+    }
+    slack < -0.5 * support
 }
 
 /// Relative residual above which an `Optimal` from the iterations is refused,
@@ -1357,11 +1518,11 @@ impl QpSolver {
 /// dual against max(1, ‖Px‖, ‖Aᵀy‖, ‖q‖).
 const ACCEPT_TOL: f64 = 1e-6;
 
-/// Put the real index into a bounds error found on a one-element slice.
-fn with_index(e: Error, index: usize) -> Error {
-    match e {
-        Error::InvalidBounds { what, lower, upper, .. } => Error::InvalidBounds { what, index, lower, upper },
-        other => other,
+fn active_bound(side: Side2) -> ActiveBound {
+    match side {
+        Side2::Lower => ActiveBound::Lower,
+        Side2::Upper => ActiveBound::Upper,
+        Side2::Equal => ActiveBound::Equality,
     }
 }
 

@@ -1,0 +1,586 @@
+//! Branch and bound for mixed-integer convex QPs, on top of the dual active-set QP
+//! solver ([`crate::qp`]).
+//!
+//! # How a solve runs
+//!
+//! 1. **Presolve** (every solve, on the current data): integer bounds are rounded
+//!    inward, bounds are propagated over the rows (this fixes the binaries the
+//!    bounds imply, and can prove infeasibility), and the big-M coefficients of
+//!    binaries in one-sided rows are cut to what the propagated bounds allow.
+//! 2. **Binary regularisation.** The relaxation gets `ε(x−lb)(x−ub)` for every integer
+//!    of width one. The term vanishes at both integer values and is ≤ 0 between
+//!    them: integer points keep their objective and node bounds stay valid lower
+//!    bounds, but a `P` that is singular in the binaries (the planner's κ carry no
+//!    cost) becomes definite. That is what makes the dual bound usable inside a node.
+//! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
+//!    its integers fixed, its continuous part re-optimised), from rounding the root
+//!    relaxation, from strong-branching probes that come out integral, and from the
+//!    tree.
+//! 4. **Search**: best bound first, with a dive from every node taken off the pool
+//!    down to a leaf. A dive's child continues hot from its parent's working set and
+//!    Gram factor, which are still in the QP solver; the sibling goes into the pool
+//!    with the parent's working set and starts from it when popped. Every node QP
+//!    carries the cutoff `incumbent − gap`: the dual method's objective only grows,
+//!    so a node stops as soon as it cannot beat the incumbent.
+//! 5. **Branching**: reliability branching. A variable's pseudo-costs (objective gain
+//!    per unit change, per direction) are trusted after `reliability` probes; until
+//!    then up to `strong_candidates` fractional variables are probed by strong
+//!    branching (both children solved hot from a snapshot of the node). A probe
+//!    whose child is infeasible or cut off fixes the variable the other way at once.
+//!
+//! # Memory and determinism
+//!
+//! Everything is sized in [`MiqpSolver::new`]: the open-node pool has a fixed
+//! capacity ([`MiqpSettings::max_open_nodes`]); when it runs low the search goes
+//! depth first, which bounds its growth, and if it is full the solve stops with
+//! [`MiqpStatus::NodeLimit`]. Without a time limit a solve is deterministic: the same
+//! data and the same sequence of calls give the same result (the root working set of
+//! one solve warm-starts the next).
+//!
+//! One thread: node QPs of this size take microseconds, and the sequential dives
+//! depend on the incumbent found so far, so splitting the tree over threads would
+//! need synchronised, deterministic incumbent exchange for little gain.
+
+// As in `qp`: dense loops read best with explicit indices, and `!(a > b)` is
+// deliberate where it must also hold for NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
+mod branching;
+mod incumbent;
+mod presolve;
+mod reduce;
+mod relaxation;
+mod result;
+mod settings;
+mod tree;
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::clock::Clock;
+use crate::qp::{QpSolver, WarmState};
+use crate::solution::ActiveBound;
+use crate::{Error, QpProblem, VarKind};
+use incumbent::Source;
+use presolve::RowIndex;
+use reduce::Elimination;
+pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
+pub use settings::{MiqpSettings, MiqpSettingsBuilder};
+use tree::{Branching, NodePool};
+
+/// Propagation rounds over all rows in presolve.
+const PROPAGATION_PASSES: usize = 8;
+/// Propagation rounds at a node: the branched variable's rows and their neighbours.
+const NODE_PROPAGATION_PASSES: usize = 2;
+
+/// How a node's relaxation ended.
+enum NodeQp {
+    Solved(f64),
+    /// Cut off by the dual bound, or the relaxation optimum cannot beat the incumbent.
+    Pruned,
+    Infeasible,
+    Unbounded,
+    /// Not solved even from a cold start.
+    Failed,
+}
+
+/// What branching decided at a node.
+enum Decision {
+    Branch { k: usize, value: f64 },
+    /// Strong branching fixed a variable: solve the node again.
+    Resolve,
+    /// Both children of some variable are infeasible or cut off.
+    Prune,
+}
+
+/// The node being worked on.
+#[derive(Clone, Copy)]
+struct Current {
+    depth: u32,
+    /// Bound inherited from the parent (its relaxation objective).
+    bound: f64,
+    branching: Option<Branching>,
+}
+
+/// A branch-and-bound MIQP solver: the relaxation's QP solver and every buffer of
+/// the search, allocated once.
+#[derive(Debug, Clone)]
+pub struct MiqpSolver {
+    settings: MiqpSettings,
+    // ----- the original columns and rows -----
+    n: usize,
+    m: usize,
+    /// The problem as given, with updates applied: feasibility and objectives of
+    /// incumbents are judged on it.
+    orig: QpProblem,
+    is_int: Vec<bool>,
+    /// The integer columns.
+    ints: Vec<usize>,
+    rows: RowIndex,
+    /// Presolved rows and bounds.
+    rel_a: Vec<f64>,
+    rel_l: Vec<f64>,
+    rel_u: Vec<f64>,
+    root_lb: Vec<f64>,
+    root_ub: Vec<f64>,
+    prop_lb: Vec<f64>,
+    prop_ub: Vec<f64>,
+    /// The root's propagated bounds (continuous ones included), where node
+    /// propagation starts.
+    root_prop_lb: Vec<f64>,
+    root_prop_ub: Vec<f64>,
+    // ----- the relaxation, in the QP's (reduced) columns -----
+    /// Equality elimination: QP columns y, original x = T y + t.
+    elim: Elimination,
+    /// QP column of each integer.
+    qcol: Vec<usize>,
+    qp: QpSolver,
+    /// Per integer: position of its diagonal in the QP's P values.
+    p_diag: Vec<usize>,
+    rel_p: Vec<f64>,
+    rel_q: Vec<f64>,
+    /// Per integer: weight of the regularisation term now in the relaxation (0: none).
+    reg: Vec<f64>,
+    /// ε of the term, when it applies (raised during a solve if node QPs fail).
+    reg_eps: f64,
+    /// P's largest diagonal (1 if none): ε is relative to it.
+    reg_scale: f64,
+    /// Σ ε·lb·ub of the terms.
+    reg_const: f64,
+    /// Original objective = QP objective + this.
+    obj_shift: f64,
+    node_lb: Vec<f64>,
+    node_ub: Vec<f64>,
+    fix_lb: Vec<f64>,
+    fix_ub: Vec<f64>,
+    x_node: Vec<f64>,
+    x_probe: Vec<f64>,
+    ws_buf: Vec<(usize, ActiveBound)>,
+    warm_node: WarmState,
+    warm_root: WarmState,
+    have_root_warm: bool,
+    // ----- the search -----
+    /// Integer bounds of a child, for the pool.
+    child_lb: Vec<f64>,
+    child_ub: Vec<f64>,
+    pool: NodePool,
+    /// Pseudo-costs per integer: [down, up] sums of gain per unit, and counts.
+    pc_sum: Vec<f64>,
+    pc_cnt: Vec<u32>,
+    cand: Vec<usize>,
+    start: Vec<f64>,
+    has_start: bool,
+    /// Objective of the incumbent (+inf without one).
+    cutoff: f64,
+    /// Scratch in the original columns and rows.
+    tmp_n: Vec<f64>,
+    tmp_m: Vec<f64>,
+    tmp_p: Vec<f64>,
+    sol: MiqpSolution,
+}
+
+impl MiqpSolver {
+    /// Validate, presolve, eliminate the equality rows, build the relaxation and
+    /// size every buffer. Fails on bad input (see [`Error`]), including a `P` that is
+    /// not positive semidefinite.
+    pub fn new(problem: &QpProblem, settings: MiqpSettings) -> Result<Self, Error> {
+        settings.validate()?;
+        problem.validate()?;
+        let (n, m) = (problem.n(), problem.m());
+        let is_int: Vec<bool> = problem.kinds.iter().map(|k| *k == VarKind::Integer).collect();
+        let ints: Vec<usize> = (0..n).filter(|&j| is_int[j]).collect();
+        let ni = ints.len();
+        let (cp, ri) = (problem.p.symbolic().col_ptr(), problem.p.symbolic().row_idx());
+        let maxdiag = (0..n)
+            .flat_map(|j| (cp[j]..cp[j + 1]).filter(move |&q| ri[q] == j))
+            .fold(0.0f64, |a, q| a.max(problem.p.val()[q]));
+        // A placeholder relaxation; `rebuild_relaxation` below makes the real one.
+        let elim = Elimination::new(problem, problem.a.val(), &problem.l, &problem.u, false)?;
+        let mut relax = problem.clone();
+        relax.kinds = vec![VarKind::Continuous; n];
+        let qp = QpSolver::new_relaxation(&relax, settings.qp)?;
+        let mut s = Self {
+            settings,
+            n,
+            m,
+            orig: problem.clone(),
+            is_int,
+            rows: RowIndex::new(&problem.a),
+            rel_a: problem.a.val().to_vec(),
+            rel_l: problem.l.clone(),
+            rel_u: problem.u.clone(),
+            root_lb: problem.lb.clone(),
+            root_ub: problem.ub.clone(),
+            prop_lb: vec![0.0; n],
+            prop_ub: vec![0.0; n],
+            root_prop_lb: vec![0.0; n],
+            root_prop_ub: vec![0.0; n],
+            elim,
+            qcol: Vec::new(),
+            warm_node: WarmState::new(&qp),
+            warm_root: WarmState::new(&qp),
+            qp,
+            p_diag: Vec::new(),
+            rel_p: Vec::new(),
+            rel_q: Vec::new(),
+            reg: vec![0.0; ni],
+            reg_eps: settings.binary_regularization * if maxdiag > 0.0 { maxdiag } else { 1.0 },
+            reg_scale: if maxdiag > 0.0 { maxdiag } else { 1.0 },
+            reg_const: 0.0,
+            obj_shift: 0.0,
+            node_lb: Vec::new(),
+            node_ub: Vec::new(),
+            fix_lb: Vec::new(),
+            fix_ub: Vec::new(),
+            x_node: Vec::new(),
+            x_probe: Vec::new(),
+            ws_buf: Vec::new(),
+            have_root_warm: false,
+            child_lb: vec![0.0; ni],
+            child_ub: vec![0.0; ni],
+            pool: NodePool::new(0, ni, 0),
+            pc_sum: vec![0.0; 2 * ni],
+            pc_cnt: vec![0; 2 * ni],
+            cand: Vec::with_capacity(ni),
+            start: vec![0.0; n],
+            has_start: false,
+            cutoff: f64::INFINITY,
+            tmp_n: vec![0.0; n],
+            tmp_m: vec![0.0; m],
+            tmp_p: vec![0.0; n],
+            ints,
+            sol: MiqpSolution {
+                status: MiqpStatus::NumericalError,
+                has_incumbent: false,
+                x: vec![0.0; n],
+                objective: f64::NAN,
+                bound: f64::NEG_INFINITY,
+                gap: f64::INFINITY,
+                abs_gap: f64::INFINITY,
+                nodes: 0,
+                qp_iterations: 0,
+                solve_time_s: 0.0,
+                start: StartOutcome::NotGiven,
+                stats: MiqpStats::default(),
+            },
+        };
+        // Presolve first so that the elimination, the QP's scaling and its
+        // definiteness test see the data they will solve with. An infeasible
+        // presolve keeps the data as given; `solve` reports it.
+        if !s.presolve() {
+            s.rel_a.copy_from_slice(problem.a.val());
+            s.rel_l.copy_from_slice(&problem.l);
+            s.rel_u.copy_from_slice(&problem.u);
+            s.root_lb.copy_from_slice(&problem.lb);
+            s.root_ub.copy_from_slice(&problem.ub);
+            for &j in &s.ints {
+                s.root_lb[j] = libm::ceil(s.root_lb[j]).min(s.root_ub[j]);
+            }
+        }
+        s.rebuild_relaxation()?;
+        s.sol.stats = MiqpStats::default();
+        Ok(s)
+    }
+
+    /// Size the buffers that live in the QP's columns.
+    fn resize_qp_buffers(&mut self, nq: usize) {
+        for v in [&mut self.node_lb, &mut self.node_ub, &mut self.fix_lb, &mut self.fix_ub, &mut self.x_node, &mut self.x_probe] {
+            v.clear();
+            v.resize(nq, 0.0);
+        }
+        self.ws_buf = Vec::with_capacity(nq);
+        self.warm_node = WarmState::new(&self.qp);
+        self.warm_root = WarmState::new(&self.qp);
+        self.pool = NodePool::new(self.settings.max_open_nodes, self.ints.len(), nq);
+    }
+
+    pub fn settings(&self) -> &MiqpSettings {
+        &self.settings
+    }
+
+    /// The problem as given, with any updates applied.
+    pub fn problem(&self) -> &QpProblem {
+        &self.orig
+    }
+
+    /// The last result.
+    pub fn solution(&self) -> &MiqpSolution {
+        &self.sol
+    }
+
+    // ----- data updates: same pattern, no symbolic work, no allocation -----
+
+    /// Replace q.
+    pub fn update_q(&mut self, q: &[f64]) -> Result<(), Error> {
+        check_vec("q", q, self.n)?;
+        self.orig.q.copy_from_slice(q);
+        Ok(())
+    }
+
+    /// Replace the objective constant. It moves no solution, but the relative gap
+    /// is measured on the objective with it.
+    pub fn update_c0(&mut self, c0: f64) -> Result<(), Error> {
+        if !c0.is_finite() {
+            return Err(Error::NonFinite { what: "c0", index: 0, value: c0 });
+        }
+        self.orig.c0 = c0;
+        Ok(())
+    }
+
+    /// Replace any of the bounds (checked as [`QpSolver::update_bounds`] does).
+    pub fn update_bounds(
+        &mut self,
+        l: Option<&[f64]>,
+        u: Option<&[f64]>,
+        lb: Option<&[f64]>,
+        ub: Option<&[f64]>,
+    ) -> Result<(), Error> {
+        self.orig.replace_bounds(l, u, lb, ub)
+    }
+
+    /// Replace the values of A (same pattern, CSC order).
+    pub fn update_a_values(&mut self, values: &[f64]) -> Result<(), Error> {
+        check_vec("A values", values, self.orig.a.val().len())?;
+        self.orig.a.val_mut().copy_from_slice(values);
+        Ok(())
+    }
+
+    /// Change the time limit of later solves (seconds, > 0; `+inf` for none): the
+    /// planner gives each sample what is left of its period.
+    pub fn set_time_limit(&mut self, seconds: f64) -> Result<(), Error> {
+        if seconds.is_nan() || seconds <= 0.0 {
+            return Err(Error::InvalidSetting { name: "time_limit", reason: "must be positive (use +inf for none)" });
+        }
+        self.settings.time_limit = seconds;
+        Ok(())
+    }
+
+    /// Change the node limit of later solves (at least 1).
+    pub fn set_node_limit(&mut self, nodes: usize) -> Result<(), Error> {
+        if nodes == 0 {
+            return Err(Error::InvalidSetting { name: "node_limit", reason: "must be at least 1" });
+        }
+        self.settings.node_limit = nodes;
+        Ok(())
+    }
+
+    /// A candidate incumbent for the next solve (for the planner: its previous plan
+    /// shifted by one sample). Its integer values are fixed and the continuous part
+    /// re-optimised; if that is infeasible it is ignored and the result says
+    /// [`StartOutcome::Rejected`]. Used by the next solve only.
+    pub fn set_start(&mut self, x: &[f64]) -> Result<(), Error> {
+        check_vec("start", x, self.n)?;
+        self.start.copy_from_slice(x);
+        self.has_start = true;
+        Ok(())
+    }
+
+    // ----- the solve -----
+
+    /// Solve with the wall clock (std) as time source.
+    #[cfg(feature = "std")]
+    pub fn solve(&mut self) -> &MiqpSolution {
+        let clock = crate::clock::StdClock::default();
+        self.solve_with_clock(&clock)
+    }
+
+    /// Solve; the time limit is measured with `clock`.
+    pub fn solve_with_clock(&mut self, clock: &dyn Clock) -> &MiqpSolution {
+        let t0 = clock.now_s();
+        self.reset_result();
+        let status = self.run(clock, t0);
+        self.finish(status);
+        self.sol.solve_time_s = clock.now_s() - t0;
+        &self.sol
+    }
+
+    fn reset_result(&mut self) {
+        let s = &mut self.sol;
+        s.has_incumbent = false;
+        s.x.iter_mut().for_each(|v| *v = 0.0);
+        s.objective = f64::NAN;
+        s.bound = f64::NEG_INFINITY;
+        s.nodes = 0;
+        s.qp_iterations = 0;
+        s.start = if self.has_start { StartOutcome::Rejected } else { StartOutcome::NotGiven };
+        s.stats = MiqpStats { first_incumbent_s: f64::NAN, ..MiqpStats::default() };
+        self.cutoff = f64::INFINITY;
+        self.reg_eps = self.settings.binary_regularization * self.reg_scale;
+        // Pseudo-costs start afresh: measured on the planner's closed loop, those
+        // learnt on the previous sample's problem misled the branching (Example 1,
+        // samples 8–10: 10 349, 5 159 and 5 375 nodes with them, 141, 203, 142 without).
+        self.pc_sum.iter_mut().for_each(|v| *v = 0.0);
+        self.pc_cnt.iter_mut().for_each(|v| *v = 0);
+    }
+
+    fn run(&mut self, clock: &dyn Clock, t0: f64) -> MiqpStatus {
+        let deadline = t0 + self.settings.time_limit;
+        if !self.presolve() {
+            self.has_start = false;
+            return MiqpStatus::Infeasible;
+        }
+        if self.load_relaxation().is_err() {
+            self.has_start = false;
+            return MiqpStatus::NumericalError;
+        }
+        if self.has_start {
+            self.has_start = false;
+            self.node_lb.copy_from_slice(&self.elim.reduced.lb);
+            self.node_ub.copy_from_slice(&self.elim.reduced.ub);
+            if self.try_start(clock, t0) {
+                self.sol.start = StartOutcome::Used;
+                self.sol.stats.incumbents_start += 1;
+            }
+        }
+        // Root: the reduced problem's bounds (already loaded in the QP).
+        self.node_lb.copy_from_slice(&self.elim.reduced.lb);
+        self.node_ub.copy_from_slice(&self.elim.reduced.ub);
+        if self.have_root_warm {
+            self.qp.restore_warm_state(&self.warm_root);
+        }
+        self.pool.clear();
+        let mut current = Some(Current { depth: 0, bound: f64::NEG_INFINITY, branching: None });
+        let mut root_done = false;
+        // Count a node only once when strong branching makes it solve again.
+        let mut resolving = false;
+        loop {
+            let cur = match current {
+                Some(c) => c,
+                None => match self.next_node() {
+                    Some(c) => {
+                        current = Some(c);
+                        c
+                    }
+                    None => break,
+                },
+            };
+            if clock.now_s() > deadline {
+                self.sol.bound = cur.bound.min(self.pool.best_bound());
+                return MiqpStatus::TimeLimit;
+            }
+            if !resolving {
+                if self.sol.nodes >= self.settings.node_limit {
+                    self.sol.bound = cur.bound.min(self.pool.best_bound());
+                    return MiqpStatus::NodeLimit;
+                }
+                self.sol.nodes += 1;
+            }
+            resolving = false;
+            if cur.depth > 0 && self.settings.node_propagation && !self.propagate_node() {
+                current = None;
+                continue;
+            }
+            let obj = match self.solve_relaxation(clock) {
+                NodeQp::Solved(obj) => obj,
+                NodeQp::Pruned | NodeQp::Infeasible => {
+                    current = None;
+                    continue;
+                }
+                NodeQp::Unbounded if cur.depth == 0 => return MiqpStatus::Unbounded,
+                NodeQp::Unbounded | NodeQp::Failed => {
+                    // No bound and no point: split on the first free integer with the
+                    // parent's bound. Fixing more integers usually makes the QP easy
+                    // (or propagation proves it infeasible); a leaf that still fails
+                    // stays unresolved and the result says so.
+                    let free = self.qcol.iter().position(|&c| self.node_lb[c] < self.node_ub[c]);
+                    match free {
+                        Some(k) => {
+                            let j = self.qcol[k];
+                            let value = if self.node_lb[j].is_finite() { self.node_lb[j] + 0.5 } else { self.node_ub[j] - 0.5 };
+                            match self.branch(cur, k, value, cur.bound) {
+                                Some(child) => current = Some(child),
+                                None => {
+                                    self.sol.bound = cur.bound.min(self.pool.best_bound());
+                                    return MiqpStatus::NodeLimit;
+                                }
+                            }
+                        }
+                        None => {
+                            // A leaf: a last, rigorous check by propagation (the dual
+                            // method can leave degenerate infeasible QPs undecided).
+                            if !self.leaf_infeasible_by_propagation() {
+                                self.sol.stats.unresolved += 1;
+                            }
+                            current = None;
+                        }
+                    }
+                    continue;
+                }
+            };
+            if let Some(b) = cur.branching {
+                self.record_pseudocost(b, obj);
+            }
+            if !root_done {
+                root_done = true;
+                self.qp.save_warm_state(&mut self.warm_root);
+                self.have_root_warm = true;
+            }
+            self.x_node.copy_from_slice(&self.qp.solution().x);
+            self.reduced_cost_fixing(obj);
+            if self.most_fractional().is_none() {
+                self.offer_incumbent_from_qp(clock, t0, Source::Tree);
+                current = None;
+                continue;
+            }
+            if cur.depth == 0 && self.settings.rounding && !self.sol.has_incumbent {
+                self.rounding_heuristic(clock, t0);
+            }
+            match self.decide(obj, clock, t0) {
+                Decision::Prune => {
+                    current = None;
+                }
+                Decision::Resolve => {
+                    resolving = true;
+                    if let Some(c) = current.as_mut() {
+                        c.bound = c.bound.max(obj);
+                        c.branching = None;
+                    }
+                }
+                Decision::Branch { k, value } => {
+                    match self.branch(cur, k, value, obj) {
+                        Some(child) => current = Some(child),
+                        None => {
+                            self.sol.bound = obj.min(self.pool.best_bound());
+                            return MiqpStatus::NodeLimit;
+                        }
+                    }
+                }
+            }
+        }
+        if self.sol.stats.unresolved > 0 {
+            return MiqpStatus::NumericalError;
+        }
+        if self.sol.has_incumbent { MiqpStatus::Optimal } else { MiqpStatus::Infeasible }
+    }
+
+    fn finish(&mut self, status: MiqpStatus) {
+        // Every node pruned by bound had a bound of at least the final prune level
+        // (the level only falls as the incumbent improves).
+        let level = self.prune_level();
+        let s = &mut self.sol;
+        s.status = status;
+        match status {
+            MiqpStatus::Optimal => s.bound = level.min(s.objective),
+            MiqpStatus::Infeasible => s.bound = f64::INFINITY,
+            _ => {}
+        }
+        if s.has_incumbent {
+            s.bound = s.bound.min(s.objective);
+            s.abs_gap = (s.objective - s.bound).max(0.0);
+            s.gap = s.abs_gap / s.objective.abs().max(1e-10);
+        } else {
+            s.abs_gap = f64::INFINITY;
+            s.gap = f64::INFINITY;
+        }
+    }
+}
+
+fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {
+    if v.len() != len {
+        return Err(Error::DimensionMismatch { what, expected: len, found: v.len() });
+    }
+    if let Some(index) = v.iter().position(|t| !t.is_finite()) {
+        return Err(Error::NonFinite { what, index, value: v[index] });
+    }
+    Ok(())
+}

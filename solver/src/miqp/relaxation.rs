@@ -1,0 +1,349 @@
+//! The relaxation: presolve on the original data, the reduced and regularised QP it
+//! becomes, node propagation, and node QP solves with the cutoff.
+
+use super::presolve::{self, Propagation};
+use super::reduce::Elimination;
+use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, PROPAGATION_PASSES};
+use crate::clock::Clock;
+use crate::solution::Status;
+use crate::{Error, QpSolver, VarKind};
+
+impl MiqpSolver {
+    /// Round the integer bounds inward, propagate, tighten big-M, all in the
+    /// original columns. False: infeasible.
+    pub(super) fn presolve(&mut self) -> bool {
+        let tol = self.settings.int_tol;
+        for j in 0..self.n {
+            let (mut lo, mut hi) = (self.orig.lb[j], self.orig.ub[j]);
+            if self.is_int[j] {
+                lo = libm::ceil(lo - tol);
+                hi = libm::floor(hi + tol);
+            }
+            if lo > hi {
+                return false;
+            }
+            self.root_lb[j] = lo;
+            self.root_ub[j] = hi;
+        }
+        self.rel_a.copy_from_slice(self.orig.a.val());
+        self.rel_l.copy_from_slice(&self.orig.l);
+        self.rel_u.copy_from_slice(&self.orig.u);
+        if !self.settings.presolve {
+            self.root_prop_lb.copy_from_slice(&self.root_lb);
+            self.root_prop_ub.copy_from_slice(&self.root_ub);
+            return true;
+        }
+        self.prop_lb.copy_from_slice(&self.root_lb);
+        self.prop_ub.copy_from_slice(&self.root_ub);
+        let r = presolve::propagate(
+            &self.rows,
+            self.orig.a.val(),
+            &self.orig.l,
+            &self.orig.u,
+            &mut self.prop_lb,
+            &mut self.prop_ub,
+            &self.is_int,
+            tol,
+            PROPAGATION_PASSES,
+        );
+        match r {
+            Propagation::Infeasible => return false,
+            Propagation::Tightened(count) => self.sol.stats.bounds_tightened = count,
+        }
+        self.root_prop_lb.copy_from_slice(&self.prop_lb);
+        self.root_prop_ub.copy_from_slice(&self.prop_ub);
+        for &j in &self.ints {
+            if self.prop_lb[j] == self.prop_ub[j] && self.root_lb[j] < self.root_ub[j] {
+                self.sol.stats.fixed_by_presolve += 1;
+            }
+            self.root_lb[j] = self.prop_lb[j];
+            self.root_ub[j] = self.prop_ub[j];
+        }
+        if self.settings.tighten_big_m {
+            self.sol.stats.big_m_tightened = presolve::tighten_big_m(
+                &self.rows,
+                &mut self.rel_a,
+                &mut self.rel_l,
+                &mut self.rel_u,
+                &self.prop_lb,
+                &self.prop_ub,
+                &self.is_int,
+            );
+        }
+        true
+    }
+
+    /// Map the presolved data through the elimination, add the regularisation, and
+    /// load the result into the QP solver: values only, unless the equality rows'
+    /// coefficients changed (then the elimination and the QP are rebuilt).
+    pub(super) fn load_relaxation(&mut self) -> Result<(), Error> {
+        let changed = match self.elim.refresh(&self.orig, &self.rel_a, &self.rel_l, &self.rel_u, &self.root_lb, &self.root_ub) {
+            Some(c) => c,
+            None => return self.rebuild_relaxation(),
+        };
+        let red = &self.elim.reduced;
+        if changed.a && red.a.val() != self.qp.problem().a.val() {
+            self.qp.update_a_values(red.a.val())?;
+            // The saved root Gram factor belongs to the old A.
+            self.have_root_warm = false;
+        }
+        let p_changed = self.regularise();
+        if p_changed || changed.p {
+            self.qp.update_p_values(&self.rel_p)?;
+            self.have_root_warm = false;
+        }
+        let red = &self.elim.reduced;
+        self.qp.update_q(&self.rel_q)?;
+        self.obj_shift = red.c0 + self.reg_const - self.qp.problem().c0;
+        self.qp.update_bounds(Some(&red.l), Some(&red.u), Some(&red.lb), Some(&red.ub))
+    }
+
+    /// The reduced P and q plus ε(x − lo)(x − hi) for every integer of width at most
+    /// one: at width one the term vanishes at both values, at width zero (fixed) it
+    /// is ε(x − v)², zero at the only feasible value, and a fixed column without cost
+    /// no longer leaves P singular. Fills `rel_p`, `rel_q`, `reg_const`; returns
+    /// whether P's values differ from what the QP has.
+    pub(super) fn regularise(&mut self) -> bool {
+        let red = &self.elim.reduced;
+        self.rel_p.copy_from_slice(red.p.val());
+        self.rel_q.copy_from_slice(&red.q);
+        self.reg_const = 0.0;
+        for (k, &c) in self.qcol.iter().enumerate() {
+            let (lo, hi) = (red.lb[c], red.ub[c]);
+            let eps = if hi - lo <= 1.0 { self.reg_eps } else { 0.0 };
+            self.reg[k] = eps;
+            if eps > 0.0 {
+                // ε(x − lo)(x − hi) = ε x² − ε(lo + hi) x + ε lo hi.
+                self.rel_p[self.p_diag[k]] += 2.0 * eps;
+                self.rel_q[c] -= eps * (lo + hi);
+                self.reg_const += eps * lo * hi;
+            }
+        }
+        self.rel_p.as_slice() != self.qp.problem().p.val()
+    }
+
+    /// Build the elimination and the QP solver afresh (setup, or after the equality
+    /// rows' coefficients changed). Allocates.
+    pub(super) fn rebuild_relaxation(&mut self) -> Result<(), Error> {
+        self.elim = Elimination::new(&self.orig, &self.rel_a, &self.rel_l, &self.rel_u, self.settings.eliminate_equalities)?;
+        if self.elim.refresh(&self.orig, &self.rel_a, &self.rel_l, &self.rel_u, &self.root_lb, &self.root_ub).is_none() {
+            return Err(Error::InvalidSetting { name: "eliminate_equalities", reason: "the elimination failed on this data" });
+        }
+        let nq = self.elim.nr();
+        self.qcol = self.ints.iter().map(|&j| self.elim.reduced_col(j).unwrap_or(usize::MAX)).collect();
+        let red = &self.elim.reduced;
+        let (cp, ri) = (red.p.symbolic().col_ptr(), red.p.symbolic().row_idx());
+        self.p_diag = self.qcol.iter().map(|&c| (cp[c]..cp[c + 1]).find(|&q| ri[q] == c).unwrap_or(usize::MAX)).collect();
+        self.rel_p = red.p.val().to_vec();
+        self.rel_q = red.q.clone();
+        self.regularise();
+        let mut relax = self.elim.reduced.clone();
+        relax.p.val_mut().copy_from_slice(&self.rel_p);
+        relax.q.copy_from_slice(&self.rel_q);
+        relax.kinds = alloc::vec![VarKind::Continuous; nq];
+        let mut qp_settings = self.settings.qp;
+        qp_settings.time_limit = f64::INFINITY;
+        self.qp = QpSolver::new_relaxation(&relax, qp_settings)?;
+        self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
+        self.resize_qp_buffers(nq);
+        self.have_root_warm = false;
+        Ok(())
+    }
+
+    /// Propagate the node's integer bounds over the original rows (a couple of
+    /// passes, from the root's propagated box) and load any tightening into the QP.
+    /// False: the node is infeasible.
+    pub(super) fn propagate_node(&mut self) -> bool {
+        let r = self.propagate_from_node(NODE_PROPAGATION_PASSES);
+        match r {
+            Propagation::Infeasible => {
+                self.sol.stats.propagation_prunes += 1;
+                false
+            }
+            Propagation::Tightened(0) => true,
+            Propagation::Tightened(_) => {
+                for (k, &j) in self.ints.iter().enumerate() {
+                    self.node_lb[self.qcol[k]] = self.prop_lb[j];
+                    self.node_ub[self.qcol[k]] = self.prop_ub[j];
+                }
+                self.sol.stats.node_fixings += 1;
+                self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub)).is_ok()
+            }
+        }
+    }
+
+    /// Reduced-cost fixing with the node's bound duals. By convexity, with
+    /// `Px + q + Aᵀy + z = 0` at the node optimum x* (objective `obj`), every point x
+    /// of the node has f(x) ≥ obj + |z_j|·|x_j − x*_j| for an integer at its bound. So
+    /// an integer at its lower bound cannot rise by more than (level − obj)/|z_j|
+    /// without losing to the incumbent, and likewise at its upper bound. The
+    /// tightened bounds hold for the whole subtree; they are loaded into the QP.
+    pub(super) fn reduced_cost_fixing(&mut self, obj: f64) {
+        let level = self.prune_level();
+        if !level.is_finite() || !self.settings.reduced_cost_fixing {
+            return;
+        }
+        let room = level - obj;
+        let mut changed = false;
+        let sol = self.qp.solution();
+        for &c in &self.qcol {
+            let (lo, hi, x, z) = (self.node_lb[c], self.node_ub[c], self.x_node[c], sol.z[c]);
+            if lo == hi || z == 0.0 {
+                continue;
+            }
+            if z < 0.0 && (x - lo).abs() <= self.settings.int_tol {
+                let new_hi = libm::floor(lo + room / -z + self.settings.int_tol);
+                if new_hi < hi {
+                    self.node_ub[c] = new_hi.max(lo);
+                    changed = true;
+                }
+            } else if z > 0.0 && (hi - x).abs() <= self.settings.int_tol {
+                let new_lo = libm::ceil(hi - room / z - self.settings.int_tol);
+                if new_lo > lo {
+                    self.node_lb[c] = new_lo.min(hi);
+                    changed = true;
+                }
+            }
+        }
+        if changed {
+            self.sol.stats.reduced_cost_fixings += 1;
+            let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
+        }
+    }
+
+    /// Whether propagation to a fixed point proves the current (leaf) node
+    /// infeasible.
+    pub(super) fn leaf_infeasible_by_propagation(&mut self) -> bool {
+        matches!(self.propagate_from_node(4 * PROPAGATION_PASSES), Propagation::Infeasible)
+    }
+
+    /// Propagate over the original rows from the root's propagated box with the
+    /// current node's integer bounds, into `prop_lb` / `prop_ub`.
+    fn propagate_from_node(&mut self, passes: usize) -> Propagation {
+        self.prop_lb.copy_from_slice(&self.root_prop_lb);
+        self.prop_ub.copy_from_slice(&self.root_prop_ub);
+        for (k, &j) in self.ints.iter().enumerate() {
+            self.prop_lb[j] = self.node_lb[self.qcol[k]];
+            self.prop_ub[j] = self.node_ub[self.qcol[k]];
+        }
+        presolve::propagate(
+            &self.rows,
+            self.orig.a.val(),
+            &self.orig.l,
+            &self.orig.u,
+            &mut self.prop_lb,
+            &mut self.prop_ub,
+            &self.is_int,
+            self.settings.int_tol,
+            passes,
+        )
+    }
+
+    /// The incumbent's objective less the gap tolerance (+inf without one): a node
+    /// whose bound reaches it cannot improve the incumbent by more than the gap.
+    pub(super) fn prune_level(&self) -> f64 {
+        if !self.cutoff.is_finite() {
+            return f64::INFINITY;
+        }
+        let allow = self.settings.abs_gap.max(self.settings.rel_gap * self.cutoff.abs().max(1e-10));
+        self.cutoff - allow
+    }
+
+    /// Solve the QP of the current bounds with the cutoff; retry cold on failure.
+    /// Objectives are in the original problem's units.
+    pub(super) fn solve_relaxation(&mut self, clock: &dyn Clock) -> NodeQp {
+        let level = self.prune_level();
+        let cut = if level.is_finite() { Some(level - self.obj_shift) } else { None };
+        let base_eps = self.reg_eps;
+        for attempt in 0..3 {
+            if attempt == 2 && !self.set_regularization(base_eps * 100.0) {
+                break;
+            }
+            let cut = if attempt == 2 && level.is_finite() { Some(level - self.obj_shift) } else { cut };
+            self.qp.set_cutoff(cut);
+            let sol = self.qp.solve_with_clock(clock);
+            self.sol.qp_iterations += sol.iterations;
+            let status = sol.status;
+            let objective = sol.objective;
+            if attempt == 2 {
+                // The bound just computed is valid whatever the weight; the rest of
+                // the search goes back to the setting (which prunes better).
+                let shift = self.obj_shift;
+                self.set_regularization(base_eps);
+                if status == Status::Optimal {
+                    let obj = objective + shift;
+                    return if obj >= level { NodeQp::Pruned } else { NodeQp::Solved(obj) };
+                }
+            }
+            match status {
+                Status::Optimal => {
+                    let obj = objective + self.obj_shift;
+                    return if obj >= level { NodeQp::Pruned } else { NodeQp::Solved(obj) };
+                }
+                Status::Cutoff => {
+                    self.sol.stats.cutoffs += 1;
+                    return NodeQp::Pruned;
+                }
+                Status::PrimalInfeasible => return NodeQp::Infeasible,
+                Status::DualInfeasible => return NodeQp::Unbounded,
+                Status::MaxIterations | Status::TimeLimit | Status::NumericalError => {
+                    if attempt == 0 {
+                        self.qp.reset_warm_start();
+                    }
+                }
+            }
+        }
+        NodeQp::Failed
+    }
+
+    /// Load regularisation weight `eps` (relative weights up to 1e-3 of P's largest
+    /// diagonal) into the relaxation; refactorises. After a node QP failed twice a
+    /// weight 100× larger conditions it better: each node's bound is valid for any
+    /// weight, a larger one only weakens it by ε/4 per fractional binary. False when
+    /// nothing changed or the refactorisation failed.
+    fn set_regularization(&mut self, eps: f64) -> bool {
+        let eps = eps.min(1e-3 * self.reg_scale);
+        if eps == self.reg_eps || self.reg_eps == 0.0 {
+            return false;
+        }
+        let raising = eps > self.reg_eps;
+        self.reg_eps = eps;
+        self.regularise();
+        if self.qp.update_p_values(&self.rel_p).is_err() || self.qp.update_q(&self.rel_q).is_err() {
+            return false;
+        }
+        self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
+        self.have_root_warm = false;
+        if raising {
+            self.sol.stats.regularization_raised += 1;
+        }
+        true
+    }
+
+    /// Take the next node off the pool (best bound, or deepest when the pool runs
+    /// low) and load its bounds and working set. None when the tree is done.
+    pub(super) fn next_node(&mut self) -> Option<Current> {
+        let ni = self.ints.len();
+        loop {
+            let deepest = self.pool.free_slots() < 2 * (ni + 2);
+            let slot = self.pool.pop(deepest)?;
+            let meta = *self.pool.meta(slot);
+            if meta.bound >= self.prune_level() {
+                continue;
+            }
+            let (ilb, iub) = self.pool.int_bounds(slot);
+            for (k, &c) in self.qcol.iter().enumerate() {
+                self.node_lb[c] = ilb[k];
+                self.node_ub[c] = iub[k];
+            }
+            self.pool.working_set(slot, &mut self.ws_buf);
+            if self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub)).is_err() {
+                continue;
+            }
+            if self.qp.set_working_set(&self.ws_buf).is_err() {
+                self.qp.reset_warm_start();
+            }
+            return Some(Current { depth: meta.depth, bound: meta.bound, branching: meta.branching });
+        }
+    }
+}

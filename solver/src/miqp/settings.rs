@@ -1,0 +1,155 @@
+//! Branch-and-bound settings with documented defaults, checked when built.
+
+use crate::{Error, Settings};
+
+/// Settings of [`crate::miqp::MiqpSolver`]. Build them with [`MiqpSettings::builder`],
+/// which checks every value:
+///
+/// ```
+/// let s = solver::miqp::MiqpSettings::builder().time_limit(0.05).node_limit(1000).build().unwrap();
+/// assert_eq!(s.node_limit, 1000);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MiqpSettings {
+    /// Settings of the node QPs. Their `time_limit` is ignored: the tree's limit counts.
+    pub qp: Settings,
+    /// Wall-clock limit of a solve, in seconds. Default `+inf`.
+    pub time_limit: f64,
+    /// Largest number of nodes (QP relaxations solved in the tree, strong-branching
+    /// probes not counted). Default `1_000_000`.
+    pub node_limit: usize,
+    /// Stop when incumbent − bound ≤ this. Default `1e-6`.
+    pub abs_gap: f64,
+    /// Stop when (incumbent − bound) / max(|incumbent|, 1e-10) ≤ this. Default `1e-6`.
+    pub rel_gap: f64,
+    /// A value within this of an integer counts as integral. Default `1e-6`.
+    pub int_tol: f64,
+    /// Capacity of the open-node pool, fixed at setup (each node keeps its integer
+    /// bounds and its parent's working set). When it runs low the search switches to
+    /// depth first; when it is full the solve stops with `NodeLimit`. Default `4096`.
+    pub max_open_nodes: usize,
+    /// Bound propagation over the rows before the search, which also fixes the
+    /// binaries the bounds imply. Default `true`.
+    pub presolve: bool,
+    /// Eliminate the equality rows over continuous columns before the search
+    /// (`x = T y + t`, see the `reduce` module): the QP then works on fewer columns
+    /// and its working sets hold no equalities. Default `true`.
+    pub eliminate_equalities: bool,
+    /// Bound propagation at every node after branching: proves nodes infeasible
+    /// without a QP and fixes the binaries the branching implies. Default `true`.
+    pub node_propagation: bool,
+    /// Reduced-cost fixing at every node with an incumbent: integers at a bound
+    /// whose dual proves that moving them cannot beat the incumbent are fixed for
+    /// the subtree. Default `true`.
+    pub reduced_cost_fixing: bool,
+    /// Tighten the big-M coefficient of binaries in one-sided rows to what the
+    /// propagated bounds allow. Needs `presolve`. Default `true`.
+    pub tighten_big_m: bool,
+    /// Rounding heuristic at the root (integers rounded and fixed, one QP). Default `true`.
+    pub rounding: bool,
+    /// Strong-branching probes per variable and direction before its pseudo-cost is
+    /// trusted (reliability branching); `0` branches on pseudo-costs and
+    /// fractionality alone. Default `1`.
+    pub reliability: u32,
+    /// Most candidates probed by strong branching at one node. Default `8`.
+    pub strong_candidates: usize,
+    /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
+    /// of width one (binaries), relative to the largest diagonal of P. The term is
+    /// zero at both integer values and ≤ 0 between them, so the optimum is unchanged
+    /// and node bounds stay valid, while a P that is singular in the binaries becomes
+    /// definite (no proximal rounds, and the dual bound is available). `0` switches
+    /// it off (the node QPs then take the proximal path, and a degenerate infeasible
+    /// leaf can stay undecided: the result then says `NumericalError`).
+    /// The default `1e-6` was measured on the planner's Example 1: at 1e-5 the
+    /// weaker bounds (up to ε/4 per fractional binary) took 8224 nodes instead of 109.
+    /// Default `1e-6`.
+    pub binary_regularization: f64,
+}
+
+impl Default for MiqpSettings {
+    fn default() -> Self {
+        Self {
+            qp: Settings::default(),
+            time_limit: f64::INFINITY,
+            node_limit: 1_000_000,
+            abs_gap: 1e-6,
+            rel_gap: 1e-6,
+            int_tol: 1e-6,
+            max_open_nodes: 4096,
+            presolve: true,
+            eliminate_equalities: true,
+            node_propagation: true,
+            reduced_cost_fixing: true,
+            tighten_big_m: true,
+            rounding: true,
+            reliability: 1,
+            strong_candidates: 8,
+            binary_regularization: 1e-6,
+        }
+    }
+}
+
+impl MiqpSettings {
+    pub fn builder() -> MiqpSettingsBuilder {
+        MiqpSettingsBuilder { s: Self::default() }
+    }
+
+    /// Check every value; the QP settings are checked too.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.qp.validate()?;
+        let bad = |name: &'static str, reason: &'static str| Err(Error::InvalidSetting { name, reason });
+        if self.time_limit.is_nan() || self.time_limit <= 0.0 {
+            return bad("time_limit", "must be positive (use +inf for none)");
+        }
+        if self.node_limit == 0 {
+            return bad("node_limit", "must be at least 1");
+        }
+        for (name, v) in [("abs_gap", self.abs_gap), ("rel_gap", self.rel_gap)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return bad(name, "must be finite and non-negative");
+            }
+        }
+        if !(self.int_tol > 0.0 && self.int_tol < 0.5) {
+            return bad("int_tol", "must be in (0, 0.5)");
+        }
+        if self.max_open_nodes < 2 {
+            return bad("max_open_nodes", "must be at least 2");
+        }
+        if !(self.binary_regularization >= 0.0 && self.binary_regularization <= 1.0) {
+            return bad("binary_regularization", "must be in [0, 1]");
+        }
+        Ok(())
+    }
+}
+
+/// Builder of [`MiqpSettings`]; [`MiqpSettingsBuilder::build`] validates.
+#[derive(Debug, Clone, Copy)]
+pub struct MiqpSettingsBuilder {
+    s: MiqpSettings,
+}
+
+macro_rules! setters {
+    ($($name:ident: $ty:ty),* $(,)?) => {
+        impl MiqpSettingsBuilder {
+            $(
+                pub fn $name(mut self, v: $ty) -> Self {
+                    self.s.$name = v;
+                    self
+                }
+            )*
+        }
+    };
+}
+
+setters! {
+    qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
+    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, rounding: bool, reliability: u32,
+    strong_candidates: usize, binary_regularization: f64,
+}
+
+impl MiqpSettingsBuilder {
+    pub fn build(self) -> Result<MiqpSettings, Error> {
+        self.s.validate()?;
+        Ok(self.s)
+    }
+}

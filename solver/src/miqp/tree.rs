@@ -1,0 +1,239 @@
+//! The open-node pool: fixed-capacity storage for the nodes waiting to be solved,
+//! with a binary heap on their bounds (best first). Each node keeps the bounds of
+//! the integer columns and the working set its parent ended with, so it starts hot.
+//! Everything is allocated in [`NodePool::new`].
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use crate::solution::ActiveBound;
+
+/// What a node remembers about the branching that created it (for pseudo-costs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Branching {
+    /// Index into the integer columns.
+    pub var: usize,
+    pub up: bool,
+    /// Distance from the parent's value to the new bound.
+    pub frac: f64,
+    pub parent_obj: f64,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NodeMeta {
+    pub bound: f64,
+    pub depth: u32,
+    /// Creation order: ties on the bound go to the older node (deterministic).
+    pub seq: u64,
+    pub branching: Option<Branching>,
+    ws_len: usize,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct NodePool {
+    ni: usize,
+    n: usize,
+    meta: Vec<NodeMeta>,
+    /// Integer bounds, 2·ni per slot: lower then upper.
+    bounds: Vec<f64>,
+    /// Working sets, n per slot.
+    ws_id: Vec<u32>,
+    ws_side: Vec<ActiveBound>,
+    free: Vec<usize>,
+    heap: Vec<usize>,
+    seq: u64,
+}
+
+impl NodePool {
+    pub(crate) fn new(capacity: usize, ni: usize, n: usize) -> Self {
+        let empty = NodeMeta { bound: 0.0, depth: 0, seq: 0, branching: None, ws_len: 0 };
+        Self {
+            ni,
+            n,
+            meta: vec![empty; capacity],
+            bounds: vec![0.0; capacity * 2 * ni],
+            ws_id: vec![0; capacity * n],
+            ws_side: vec![ActiveBound::Lower; capacity * n],
+            free: (0..capacity).rev().collect(),
+            heap: Vec::with_capacity(capacity),
+            seq: 0,
+        }
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.heap.clear();
+        self.free.clear();
+        self.free.extend((0..self.meta.len()).rev());
+        self.seq = 0;
+    }
+
+    #[cfg(test)]
+    pub(crate) fn len(&self) -> usize {
+        self.heap.len()
+    }
+
+    pub(crate) fn free_slots(&self) -> usize {
+        self.free.len()
+    }
+
+    /// Smallest bound among the open nodes (+inf when empty).
+    pub(crate) fn best_bound(&self) -> f64 {
+        self.heap.first().map_or(f64::INFINITY, |&s| self.meta[s].bound)
+    }
+
+    /// Store a node; false when the pool is full.
+    pub(crate) fn push(
+        &mut self,
+        bound: f64,
+        depth: u32,
+        branching: Option<Branching>,
+        int_lb: &[f64],
+        int_ub: &[f64],
+        ws: &[(usize, ActiveBound)],
+    ) -> bool {
+        let Some(slot) = self.free.pop() else { return false };
+        let (ni, n) = (self.ni, self.n);
+        self.bounds[slot * 2 * ni..slot * 2 * ni + ni].copy_from_slice(int_lb);
+        self.bounds[slot * 2 * ni + ni..(slot + 1) * 2 * ni].copy_from_slice(int_ub);
+        let k = ws.len().min(n);
+        for (t, &(i, b)) in ws[..k].iter().enumerate() {
+            self.ws_id[slot * n + t] = i as u32;
+            self.ws_side[slot * n + t] = b;
+        }
+        self.seq += 1;
+        self.meta[slot] = NodeMeta { bound, depth, seq: self.seq, branching, ws_len: k };
+        self.heap.push(slot);
+        self.sift_up(self.heap.len() - 1);
+        true
+    }
+
+    /// Remove the best node (smallest bound), or, with `deepest`, the deepest one
+    /// (depth-first, to bound the pool's growth).
+    pub(crate) fn pop(&mut self, deepest: bool) -> Option<usize> {
+        if self.heap.is_empty() {
+            return None;
+        }
+        let at = if deepest {
+            let mut best = 0;
+            for (h, &s) in self.heap.iter().enumerate() {
+                let (a, b) = (&self.meta[s], &self.meta[self.heap[best]]);
+                if (a.depth, a.seq) > (b.depth, b.seq) {
+                    best = h;
+                }
+            }
+            best
+        } else {
+            0
+        };
+        let slot = self.heap.swap_remove(at);
+        if at < self.heap.len() {
+            self.sift_down(at);
+            self.sift_up(at);
+        }
+        self.free.push(slot);
+        Some(slot)
+    }
+
+    /// Drop every open node whose bound is at least `cutoff`.
+    pub(crate) fn prune(&mut self, cutoff: f64) {
+        let mut h = 0;
+        while h < self.heap.len() {
+            let s = self.heap[h];
+            if self.meta[s].bound >= cutoff {
+                self.heap.swap_remove(h);
+                self.free.push(s);
+            } else {
+                h += 1;
+            }
+        }
+        for h in (0..self.heap.len() / 2).rev() {
+            self.sift_down(h);
+        }
+    }
+
+    // A popped slot stays readable until the next push.
+    pub(crate) fn meta(&self, slot: usize) -> &NodeMeta {
+        &self.meta[slot]
+    }
+
+    pub(crate) fn int_bounds(&self, slot: usize) -> (&[f64], &[f64]) {
+        let ni = self.ni;
+        let b = &self.bounds[slot * 2 * ni..(slot + 1) * 2 * ni];
+        b.split_at(ni)
+    }
+
+    /// The stored working set, written into `out` (cleared first; no allocation
+    /// when `out` has capacity n).
+    pub(crate) fn working_set(&self, slot: usize, out: &mut Vec<(usize, ActiveBound)>) {
+        out.clear();
+        let n = self.n;
+        for t in 0..self.meta[slot].ws_len {
+            out.push((self.ws_id[slot * n + t] as usize, self.ws_side[slot * n + t]));
+        }
+    }
+
+    fn less(&self, a: usize, b: usize) -> bool {
+        let (x, y) = (&self.meta[a], &self.meta[b]);
+        x.bound < y.bound || (x.bound == y.bound && x.seq < y.seq)
+    }
+
+    fn sift_up(&mut self, mut h: usize) {
+        while h > 0 {
+            let p = (h - 1) / 2;
+            if self.less(self.heap[h], self.heap[p]) {
+                self.heap.swap(h, p);
+                h = p;
+            } else {
+                break;
+            }
+        }
+    }
+
+    fn sift_down(&mut self, mut h: usize) {
+        let len = self.heap.len();
+        loop {
+            let (l, r) = (2 * h + 1, 2 * h + 2);
+            let mut best = h;
+            if l < len && self.less(self.heap[l], self.heap[best]) {
+                best = l;
+            }
+            if r < len && self.less(self.heap[r], self.heap[best]) {
+                best = r;
+            }
+            if best == h {
+                break;
+            }
+            self.heap.swap(h, best);
+            h = best;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pops_best_bound_first_then_oldest() {
+        let mut pool = NodePool::new(4, 1, 2);
+        for b in [3.0, 1.0, 2.0, 1.0] {
+            assert!(pool.push(b, 0, None, &[0.0], &[1.0], &[]));
+        }
+        assert!(!pool.push(0.0, 0, None, &[0.0], &[1.0], &[]), "full");
+        let order: Vec<(f64, u64)> = core::iter::from_fn(|| pool.pop(false).map(|s| (pool.meta(s).bound, pool.meta(s).seq))).collect();
+        assert_eq!(order, vec![(1.0, 2), (1.0, 4), (2.0, 3), (3.0, 1)]);
+    }
+
+    #[test]
+    fn prune_keeps_the_heap_valid() {
+        let mut pool = NodePool::new(8, 1, 1);
+        for b in [5.0, 1.0, 4.0, 2.0, 3.0] {
+            pool.push(b, 0, None, &[0.0], &[1.0], &[(0, ActiveBound::Upper)]);
+        }
+        pool.prune(3.5);
+        assert_eq!(pool.len(), 3);
+        let order: Vec<f64> = core::iter::from_fn(|| pool.pop(false).map(|s| pool.meta(s).bound)).collect();
+        assert_eq!(order, vec![1.0, 2.0, 3.0]);
+        assert_eq!(pool.free_slots(), 8);
+    }
+}

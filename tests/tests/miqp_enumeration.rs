@@ -1,0 +1,140 @@
+//! Branch and bound against enumeration: random MIQPs with up to 12 binaries, where
+//! every assignment's QP is solved. The optimum and the status must agree.
+
+use proptest::prelude::*;
+use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus, StartOutcome};
+use stepclimb_tests::miqp_gen::{enumerate, random_miqp};
+
+fn rel_err(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1.0)
+}
+
+fn check(seed: u64, nc: usize, nb: usize, rows: usize, settings: MiqpSettings) -> Result<(), TestCaseError> {
+    let prob = random_miqp(seed, nc, nb, rows);
+    let truth = enumerate(&prob);
+    let mut s = MiqpSolver::new(&prob, settings).expect("valid problem");
+    let sol = s.solve();
+    match truth {
+        None => prop_assert_eq!(sol.status, MiqpStatus::Infeasible, "enumeration found no feasible assignment"),
+        Some((f, _)) => {
+            prop_assert_eq!(sol.status, MiqpStatus::Optimal);
+            prop_assert!(sol.has_incumbent);
+            prop_assert!(rel_err(sol.objective, f) <= 1e-6, "b&b {} vs enumeration {}", sol.objective, f);
+            // Optimal means within the absolute or the relative gap (1e-6 each).
+            prop_assert!(sol.bound <= sol.objective + 1e-12);
+            prop_assert!(sol.abs_gap <= 1e-6 + 1e-12 || sol.gap <= 1e-6 + 1e-12, "gap {} / {}", sol.abs_gap, sol.gap);
+            prop_assert!(sol.bound <= f + 1e-9 * f.abs().max(1.0), "bound {} above the optimum {}", sol.bound, f);
+            // The incumbent is integral and its objective is what it says.
+            for j in 0..prob.n() {
+                if prob.kinds[j] == solver::VarKind::Integer {
+                    prop_assert_eq!(sol.x[j], sol.x[j].round());
+                }
+            }
+            prop_assert!(rel_err(prob.objective(&sol.x), sol.objective) <= 1e-12);
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn matches_enumeration(seed in any::<u64>(), nc in 1usize..6, nb in 1usize..=12, rows in 0usize..10) {
+        check(seed, nc, nb, rows, MiqpSettings::default())?;
+    }
+
+    /// The search must be exact without its aids too: each of them is an
+    /// optimisation, never a condition for the right answer.
+    #[test]
+    fn matches_enumeration_without_presolve_heuristics_or_strong_branching(
+        seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=10, rows in 0usize..8,
+    ) {
+        // The binary regularisation stays: it is a reformulation that keeps the node
+        // QPs definite, not a search aid (without it they take the proximal path).
+        let s = MiqpSettings::builder()
+            .presolve(false).node_propagation(false).eliminate_equalities(false).rounding(false).reliability(0)
+            .build().unwrap();
+        check(seed, nc, nb, rows, s)?;
+    }
+
+    /// A feasible start is used, and the answer does not change.
+    #[test]
+    fn a_feasible_start_is_used(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=8, rows in 0usize..8) {
+        let prob = random_miqp(seed, nc, nb, rows);
+        let Some((f, x)) = enumerate(&prob) else { return Ok(()) };
+        let mut s = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        s.set_start(&x).unwrap();
+        let sol = s.solve();
+        prop_assert_eq!(sol.start, StartOutcome::Used);
+        prop_assert_eq!(sol.status, MiqpStatus::Optimal);
+        prop_assert!(rel_err(sol.objective, f) <= 1e-6);
+    }
+
+    /// Same input, same answer: bit for bit, nodes included.
+    #[test]
+    fn deterministic(seed in any::<u64>(), nb in 4usize..=12) {
+        let prob = random_miqp(seed, 3, nb, 8);
+        let mut a = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        let mut b = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        let (sa, sb) = (a.solve().clone(), b.solve().clone());
+        prop_assert_eq!(sa.status, sb.status);
+        prop_assert_eq!(sa.nodes, sb.nodes);
+        prop_assert_eq!(sa.objective.to_bits(), sb.objective.to_bits());
+        prop_assert_eq!(sa.x, sb.x);
+    }
+}
+
+#[test]
+fn an_infeasible_start_is_rejected_and_said_so() {
+    // Find a case where some assignment is infeasible, start from it.
+    for seed in 0..200u64 {
+        let prob = random_miqp(seed, 2, 4, 6);
+        let Some((f, _)) = enumerate(&prob) else { continue };
+        // All-ones binaries, often infeasible with the cardinality row.
+        let mut x = vec![0.0; prob.n()];
+        for j in 2..6 {
+            x[j] = 1.0;
+        }
+        let mut fixed = prob.clone();
+        for j in 2..6 {
+            fixed.lb[j] = 1.0;
+            fixed.ub[j] = 1.0;
+        }
+        if enumerate(&fixed).is_some() {
+            continue;
+        }
+        let mut s = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        s.set_start(&x).unwrap();
+        let sol = s.solve();
+        assert_eq!(sol.start, StartOutcome::Rejected);
+        assert_eq!(sol.status, MiqpStatus::Optimal);
+        assert!(rel_err(sol.objective, f) <= 1e-6);
+        return;
+    }
+    panic!("no seed gave an infeasible all-ones start");
+}
+
+#[test]
+fn node_limit_returns_incumbent_and_bound() {
+    for seed in 0..100u64 {
+        let prob = random_miqp(seed, 4, 12, 10);
+        let settings = MiqpSettings::builder().node_limit(3).reliability(0).rounding(false).build().unwrap();
+        let mut s = MiqpSolver::new(&prob, settings).unwrap();
+        let sol = s.solve().clone();
+        if sol.status != MiqpStatus::NodeLimit {
+            continue;
+        }
+        assert_eq!(sol.nodes, 3);
+        let truth = enumerate(&prob).expect("a node limit means the tree was not done");
+        assert!(sol.bound <= truth.0 + 1e-9, "bound {} above optimum {}", sol.bound, truth.0);
+        if sol.has_incumbent {
+            assert!(sol.objective >= truth.0 - 1e-9);
+            assert!(sol.gap.is_finite());
+        } else {
+            assert!(sol.objective.is_nan() && sol.gap.is_infinite());
+        }
+        return;
+    }
+    panic!("no seed hit the node limit");
+}
