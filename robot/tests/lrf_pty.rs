@@ -24,7 +24,7 @@ fn driver_over_a_pty_pair() {
     let path = std::fs::read_link(format!("/proc/self/fd/{}", pty.slave.as_raw_fd())).expect("slave path");
     // Open by path, as for a real /dev/ttyACM0; this sets raw mode on the line.
     let host = SerialPort::open(&path).expect("open slave");
-    let mut device_end = SerialPort::wrap(File::from(pty.master));
+    let mut device_end = SerialPort::wrap(File::from(pty.master)).expect("master");
 
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
@@ -69,4 +69,22 @@ fn driver_over_a_pty_pair() {
     }
     assert!(matches!(outcome, Err(DriverError::Timeout { waiting_for: CommandKind::Md, .. })), "{outcome:?}");
     assert!(matches!(driver.stop(), Err(DriverError::Timeout { waiting_for: CommandKind::LaserOff, .. })));
+}
+
+/// A streaming device whose host stopped reading: the write fails with a timeout
+/// (and the device thread can end) instead of blocking for ever.
+#[test]
+fn a_host_that_stops_reading_times_the_device_write_out() {
+    use robot::lrf::transport::Transport;
+    let pty = openpty(None, None).expect("openpty");
+    // A host in raw mode, as the driver opens it (a canonical-mode line drops
+    // what overflows instead of pushing back).
+    let _host = SerialPort::from_tty(File::from(pty.slave)).expect("raw slave");
+    let mut device_end = SerialPort::wrap(File::from(pty.master)).expect("master");
+    let chunk = [b'0'; 4096];
+    let t0 = std::time::Instant::now();
+    let outcome = (0..10_000).try_for_each(|_| device_end.write_all(&chunk));
+    let err = outcome.expect_err("a pty nobody reads cannot take 40 MB");
+    assert_eq!(err.kind(), std::io::ErrorKind::TimedOut, "{err}");
+    assert!(t0.elapsed() >= robot::lrf::serial::WRITE_TIMEOUT);
 }

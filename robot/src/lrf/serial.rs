@@ -64,10 +64,11 @@ impl SerialPort {
         SerialPort::configure(file, None)
     }
 
-    /// Wraps a file as it is, without touching its terminal settings (for the
-    /// master side of a pty, whose settings belong to the slave).
-    pub fn wrap(file: File) -> Self {
-        SerialPort { file }
+    /// Wraps a file without touching its terminal settings (for the master side of
+    /// a pty, whose settings belong to the slave); only makes it non-blocking.
+    pub fn wrap(file: File) -> io::Result<Self> {
+        set_nonblocking(&file)?;
+        Ok(SerialPort { file })
     }
 
     fn configure(file: File, bps: Option<u32>) -> io::Result<Self> {
@@ -78,12 +79,40 @@ impl SerialPort {
             cfsetspeed(&mut t, baud_rate(bps)?).map_err(io::Error::from)?;
         }
         tcsetattr(file.as_fd(), SetArg::TCSANOW, &t).map_err(io::Error::from)?;
+        set_nonblocking(&file)?;
         Ok(SerialPort { file })
     }
 
     /// The underlying file.
     pub fn file(&self) -> &File {
         &self.file
+    }
+}
+
+/// Longest a write waits for the other end to take bytes: a reader that stopped
+/// reading (a hung host, a test that failed) must not block the writer for ever.
+pub const WRITE_TIMEOUT: Duration = Duration::from_secs(1);
+
+/// Non-blocking, so that waits come from `poll` with a deadline.
+fn set_nonblocking(file: &File) -> io::Result<()> {
+    use nix::fcntl::{fcntl, FcntlArg};
+    let flags = fcntl(file.as_fd(), FcntlArg::F_GETFL).map_err(io::Error::from)?;
+    let flags = OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK;
+    fcntl(file.as_fd(), FcntlArg::F_SETFL(flags)).map_err(io::Error::from)?;
+    Ok(())
+}
+
+/// Waits until the file is ready for `flags`; `false` at the deadline.
+fn wait(file: &File, flags: PollFlags, deadline: Instant) -> io::Result<bool> {
+    loop {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let mut fds = [PollFd::new(file.as_fd(), flags)];
+        match poll(&mut fds, poll_timeout(left)) {
+            Ok(0) => return Ok(false),
+            Ok(_) => return Ok(true),
+            Err(nix::errno::Errno::EINTR) => {}
+            Err(e) => return Err(e.into()),
+        }
     }
 }
 
@@ -94,9 +123,22 @@ fn poll_timeout(d: Duration) -> PollTimeout {
 }
 
 impl Transport for SerialPort {
-    fn write_all(&mut self, bytes: &[u8]) -> io::Result<()> {
-        Write::write_all(&mut self.file, bytes)?;
-        self.file.flush()
+    fn write_all(&mut self, mut bytes: &[u8]) -> io::Result<()> {
+        let deadline = deadline_after(Instant::now(), WRITE_TIMEOUT);
+        while !bytes.is_empty() {
+            match self.file.write(bytes) {
+                Ok(0) => return Err(io::Error::new(io::ErrorKind::WriteZero, "device closed")),
+                Ok(n) => bytes = bytes.get(n..).unwrap_or_default(),
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    if !wait(&self.file, PollFlags::POLLOUT, deadline)? {
+                        return Err(io::Error::new(io::ErrorKind::TimedOut, format!("the other end took no bytes for {WRITE_TIMEOUT:?}")));
+                    }
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(())
     }
 
     fn read_timeout(&mut self, buf: &mut [u8], timeout: Duration) -> io::Result<usize> {
@@ -105,19 +147,14 @@ impl Transport for SerialPort {
         }
         let deadline = deadline_after(Instant::now(), timeout);
         loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            let mut fds = [PollFd::new(self.file.as_fd(), PollFlags::POLLIN)];
-            match poll(&mut fds, poll_timeout(left)) {
-                Ok(0) => return Ok(0),
-                Ok(_) => {}
-                Err(nix::errno::Errno::EINTR) => continue,
-                Err(e) => return Err(e.into()),
+            if !wait(&self.file, PollFlags::POLLIN, deadline)? {
+                return Ok(0);
             }
             match self.file.read(buf) {
                 // Readable yet empty: end of file, the device is gone.
                 Ok(0) => return Err(io::Error::new(io::ErrorKind::UnexpectedEof, "device closed")),
                 Ok(n) => return Ok(n),
-                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) if matches!(e.kind(), io::ErrorKind::Interrupted | io::ErrorKind::WouldBlock) => {}
                 Err(e) => return Err(e),
             }
             if Instant::now() >= deadline {

@@ -391,8 +391,14 @@ pub fn serve<T: Transport>(
         if n > 0 {
             device.receive(buf.get(..n).unwrap_or_default(), &ranges, scan_ts, &mut out);
         }
-        if Instant::now() >= next_tick {
+        let now = Instant::now();
+        if now >= next_tick {
+            // A stalled thread skips the revolutions it missed, as the sensor's own
+            // clock would: no burst of scans with one timestamp.
             next_tick = deadline_after(next_tick, period);
+            if next_tick <= now {
+                next_tick = deadline_after(now, period);
+            }
             scan_ts = now_ts();
             scene(scan_ts, &mut ranges);
             device.tick(&ranges, scan_ts, &mut out);

@@ -1,10 +1,12 @@
-//! `stepclimb solve FILE [--time-limit S] [--repeat K] [--json]`.
+//! `stepclimb solve FILE [--time-limit S] [--repeat K] [--json]`: a QP with our
+//! active-set solver, a problem with integer columns with our branch and bound.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{json, Map, Value};
+use solver::miqp::{MiqpSettings, MiqpSolution, MiqpSolver};
 use solver::{mps, QpSolver, Settings, Solution};
 
 #[derive(clap::Args)]
@@ -20,6 +22,33 @@ pub struct SolveArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Branch and bound: node limit.
+    #[arg(long)]
+    pub node_limit: Option<usize>,
+    /// Branch and bound: switch off presolve (bound propagation, big-M tightening).
+    #[arg(long)]
+    pub no_presolve: bool,
+    /// Branch and bound: switch off big-M tightening only.
+    #[arg(long)]
+    pub no_big_m: bool,
+    /// Branch and bound: switch off node propagation.
+    #[arg(long)]
+    pub no_node_propagation: bool,
+    /// Branch and bound: strong-branching reliability (0 = pseudo-costs only).
+    #[arg(long)]
+    pub reliability: Option<u32>,
+    /// Branch and bound: most candidates probed by strong branching at a node.
+    #[arg(long)]
+    pub strong_candidates: Option<usize>,
+    /// Branch and bound: switch off the equality elimination.
+    #[arg(long)]
+    pub no_elimination: bool,
+    /// Branch and bound: weight of the binary regularisation (relative to max diag P).
+    #[arg(long)]
+    pub binary_regularization: Option<f64>,
+    /// Branch and bound: switch off the rounding heuristic.
+    #[arg(long)]
+    pub no_rounding: bool,
 }
 
 /// Median of the solve times; each solve includes setup (scaling, factorisation) but
@@ -49,12 +78,8 @@ pub fn run(a: &SolveArgs) -> Result<ExitCode, String> {
     }
     let settings = settings.build().map_err(|e| e.to_string())?;
     let model = mps::read_file(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
-    let nint = model.problem.num_integers();
-    if nint > 0 {
-        return Err(format!(
-            "{}: the problem has {nint} integer columns; the branch-and-bound MIQP solver is not built yet, so no `nodes`/`gap` can be given",
-            a.file.display()
-        ));
+    if model.problem.num_integers() > 0 {
+        return run_miqp(a, &model, settings);
     }
     let (sol, time) = timed_solves(&model, settings, a.repeat)?;
     if a.json {
@@ -83,6 +108,98 @@ pub fn run(a: &SolveArgs) -> Result<ExitCode, String> {
         println!("iterations  {}", sol.iterations);
         println!("solve time  {:.6} s (median of {})", time, a.repeat);
         println!("residuals   primal {:.2e}  dual {:.2e}  complementarity {:.2e}", sol.prim_res, sol.dual_res, sol.comp_res);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Median of K cold branch-and-bound solves (setup included, parsing excluded).
+pub fn timed_miqp_solves(model: &mps::MpsModel, settings: MiqpSettings, repeat: usize) -> Result<(MiqpSolution, f64), String> {
+    let mut times = Vec::with_capacity(repeat);
+    let mut last = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        let mut s = MiqpSolver::new(&model.problem, settings).map_err(|e| e.to_string())?;
+        s.solve();
+        times.push(t0.elapsed().as_secs_f64());
+        last = Some(s.solution().clone());
+    }
+    times.sort_by(f64::total_cmp);
+    let sol = last.ok_or("no solve ran")?;
+    Ok((sol, times[times.len() / 2]))
+}
+
+fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
+    let mut b = MiqpSettings::builder().qp(qp);
+    if let Some(t) = a.time_limit {
+        b = b.time_limit(t);
+    }
+    if let Some(k) = a.node_limit {
+        b = b.node_limit(k);
+    }
+    if let Some(r) = a.reliability {
+        b = b.reliability(r);
+    }
+    if let Some(k) = a.strong_candidates {
+        b = b.strong_candidates(k);
+    }
+    if let Some(e) = a.binary_regularization {
+        b = b.binary_regularization(e);
+    }
+    b = b.eliminate_equalities(!a.no_elimination);
+    b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding);
+    b.build().map_err(|e| e.to_string())
+}
+
+fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCode, String> {
+    let settings = miqp_settings(a, qp)?;
+    let (sol, time) = timed_miqp_solves(model, settings, a.repeat)?;
+    let st = &sol.stats;
+    if a.json {
+        let mut x = Map::new();
+        for (name, v) in model.col_names.iter().zip(&sol.x) {
+            x.insert(name.clone(), json!(v));
+        }
+        let out = json!({
+            "file": a.file.display().to_string(),
+            "status": sol.status.as_str(),
+            "has_incumbent": sol.has_incumbent,
+            "objective": finite_or_null(sol.objective),
+            "bound": finite_or_null(sol.bound),
+            "gap": finite_or_null(sol.gap),
+            "abs_gap": finite_or_null(sol.abs_gap),
+            "solve_time_s": time,
+            "nodes": sol.nodes,
+            "qp_iterations": sol.qp_iterations,
+            "n": model.problem.n(),
+            "m": model.problem.m(),
+            "integers": model.problem.num_integers(),
+            "stats": {
+                "fixed_by_presolve": st.fixed_by_presolve,
+                "bounds_tightened": st.bounds_tightened,
+                "big_m_tightened": st.big_m_tightened,
+                "propagation_prunes": st.propagation_prunes,
+                "node_fixings": st.node_fixings,
+                "strong_probes": st.strong_probes,
+                "strong_fixings": st.strong_fixings,
+                "cutoffs": st.cutoffs,
+                "incumbents_start": st.incumbents_start,
+                "incumbents_rounding": st.incumbents_rounding,
+                "incumbents_tree": st.incumbents_tree,
+                "unresolved": st.unresolved,
+                "first_incumbent_s": finite_or_null(st.first_incumbent_s),
+            },
+            "x": Value::Object(x),
+        });
+        println!("{out}");
+    } else {
+        let p = &model.problem;
+        println!("problem     {} ({} columns, {} integer, {} rows)", model.name, p.n(), p.num_integers(), p.m());
+        println!("status      {}", sol.status);
+        println!("objective   {:.12e}", sol.objective);
+        println!("bound       {:.12e}  (gap {:.2e} relative, {:.2e} absolute)", sol.bound, sol.gap, sol.abs_gap);
+        println!("nodes       {}  ({} QP iterations)", sol.nodes, sol.qp_iterations);
+        println!("solve time  {:.6} s (median of {})", time, a.repeat);
+        println!("{st:?}");
     }
     Ok(ExitCode::SUCCESS)
 }
