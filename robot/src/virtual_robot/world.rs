@@ -170,7 +170,6 @@ impl VirtualWorld {
     pub fn apply(&mut self, goals: &[f64; JOINT_COUNT], move_time_s: f64) {
         let (phi, psi) = from_wire(goals);
         let p = self.cfg.robot.clone();
-        let l = p.module_length();
         let k = core::f64::consts::TAU / p.wave_length;
         let travel = match (self.phase, self.wave_phase(&phi)) {
             (Some(old), Some(new)) => {
@@ -211,7 +210,6 @@ impl VirtualWorld {
                 }
             }
         }
-        let _ = l;
         self.steps += 1;
     }
 

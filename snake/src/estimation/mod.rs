@@ -29,8 +29,8 @@ pub struct DetectorParams {
     /// travel (slippage: `1 − 1/slip`, at most 1).
     pub edge_drift: f64,
     /// Bearing window under the front plane's near end that must show the drop past
-    /// the edge (three returns below the plane by four times its line's RMS, at most
-    /// half the gap), rad.
+    /// the edge: five returns below the plane by four times its line's RMS (at least
+    /// `min_step`, at most half the gap), rad.
     pub edge_drop_window: f64,
     /// Error bound of the step distance given in advance (Assumption 4), m.
     pub x_err: f64,
@@ -394,10 +394,11 @@ mod tests {
     #[test]
     fn a_head_passing_over_the_edge_does_not_drag_the_step_along() {
         // Seen from nearly above, the front plane's near end runs ahead of the edge,
-        // and over the step range noise under the sensor forms "faces"; the gate
-        // widens with travel, so such readings used to ratchet x̃_s forward with the
-        // head (26 cm here; in the closed loop the head then came down too far out
-        // and module 2 swung into the corner). Worst over these seeds now: 3.4 cm.
+        // and range noise under the sensor forms "faces"; the gate widens with
+        // travel, so such readings ratcheted x̃_s forward with the head (in the
+        // closed loop the head then came down too far out and module 2 swung into
+        // the corner). While fixing it, a noise face also placed the step 26 cm
+        // short here. Worst over these seeds now: 3.4 cm.
         let w = World::single_step(0.8, 0.1).unwrap();
         let lp = LrfParams::urg_04lx();
         let pitch: f64 = -0.01;
