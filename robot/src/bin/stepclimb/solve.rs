@@ -54,14 +54,24 @@ pub struct SolveArgs {
 /// Median of the solve times; each solve includes setup (scaling, factorisation) but
 /// not parsing.
 pub fn timed_solves(model: &mps::MpsModel, settings: Settings, repeat: usize) -> Result<(Solution, f64), String> {
-    let mut times = Vec::with_capacity(repeat);
+    let (s, t) = median_time(repeat, || {
+        let mut s = QpSolver::new(&model.problem, settings).map_err(|e| e.to_string())?;
+        s.solve();
+        Ok(s)
+    })?;
+    Ok((s.solution().clone(), t))
+}
+
+/// Runs `solve` `repeat` times (at least once); the last solver and the median time
+/// (the previous solver is dropped outside the timed part).
+fn median_time<T>(repeat: usize, mut solve: impl FnMut() -> Result<T, String>) -> Result<(T, f64), String> {
+    let mut times = Vec::with_capacity(repeat.max(1));
     let mut last = None;
     for _ in 0..repeat.max(1) {
         let t0 = Instant::now();
-        let mut s = QpSolver::new(&model.problem, settings).map_err(|e| e.to_string())?;
-        s.solve();
+        let solved = solve()?;
         times.push(t0.elapsed().as_secs_f64());
-        last = Some(s.solution().clone());
+        last = Some(solved);
     }
     times.sort_by(f64::total_cmp);
     let sol = last.ok_or("no solve ran")?;
@@ -114,18 +124,12 @@ pub fn run(a: &SolveArgs) -> Result<ExitCode, String> {
 
 /// Median of K cold branch-and-bound solves (setup included, parsing excluded).
 pub fn timed_miqp_solves(model: &mps::MpsModel, settings: MiqpSettings, repeat: usize) -> Result<(MiqpSolution, f64), String> {
-    let mut times = Vec::with_capacity(repeat);
-    let mut last = None;
-    for _ in 0..repeat.max(1) {
-        let t0 = Instant::now();
+    let (s, t) = median_time(repeat, || {
         let mut s = MiqpSolver::new(&model.problem, settings).map_err(|e| e.to_string())?;
         s.solve();
-        times.push(t0.elapsed().as_secs_f64());
-        last = Some(s.solution().clone());
-    }
-    times.sort_by(f64::total_cmp);
-    let sol = last.ok_or("no solve ran")?;
-    Ok((sol, times[times.len() / 2]))
+        Ok(s)
+    })?;
+    Ok((s.solution().clone(), t))
 }
 
 fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
