@@ -23,6 +23,11 @@ pub const REGION_ROWS: usize = 8;
 /// term of the same weight keeps P definite).
 pub const EXEC_SLACK_COST: f64 = 1e3;
 
+/// Right-hand side of the executed-state row once no observation is needed: far
+/// beyond any reachable position (metres), so the row is inactive. Finite, because
+/// an MPS file then states it as an ordinary number: CPLEX refuses an `Inf` RHS.
+const EXEC_ROW_OFF: f64 = 1e6;
+
 /// One row of `C_r X ≤ D_r` (r = 1..4, without `C_0`): `sign·X[comp] ≤ rhs`.
 #[derive(Debug, Clone, Copy)]
 struct HalfPlane {
@@ -512,7 +517,7 @@ impl Formulation {
             prob.u[b.row] = rhs[b.h];
         }
         if lay.executed() {
-            prob.u[lay.row_exec] = if m > 0 { rhs[0] } else { f64::INFINITY };
+            prob.u[lay.row_exec] = if m > 0 { rhs[0] } else { EXEC_ROW_OFF };
         }
         let mf = m as f64;
         for tau in 1..=n {

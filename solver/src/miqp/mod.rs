@@ -7,6 +7,12 @@
 //!    inward, bounds are propagated over the rows (this fixes the binaries the
 //!    bounds imply, and can prove infeasibility), and the big-M coefficients of
 //!    binaries in one-sided rows are cut to what the propagated bounds allow.
+//!    Then probing: cover rows ("one of these binaries must switch") bound the
+//!    box by the union of their cases, and each free binary's two values are
+//!    propagated in turn, which cuts the big-M of its rows to what the other
+//!    constraints imply when it switches a row off. On the planner's Example 1
+//!    this lifted the root bound from 0.54 to 3.44 (optimum 3.44) on the last
+//!    sample; presolve and node propagation use the tightened rows.
 //! 2. **Binary regularisation.** The relaxation gets `ε(x−lb)(x−ub)` for every integer
 //!    of width one. The term vanishes at both integer values and is ≤ 0 between
 //!    them: integer points keep their objective and node bounds stay valid lower
@@ -62,7 +68,7 @@ use crate::qp::{QpSolver, WarmState};
 use crate::solution::ActiveBound;
 use crate::{Error, QpProblem, VarKind};
 use incumbent::Source;
-use presolve::RowIndex;
+use presolve::{ProbeScratch, RowIndex};
 use reduce::Elimination;
 pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
 pub use settings::{MiqpSettings, MiqpSettingsBuilder};
@@ -72,6 +78,10 @@ use tree::{Branching, NodePool};
 const PROPAGATION_PASSES: usize = 8;
 /// Propagation rounds at a node: the branched variable's rows and their neighbours.
 const NODE_PROPAGATION_PASSES: usize = 2;
+/// Iteration cap of a node QP, per column and row of the relaxation.
+const NODE_QP_ITER_PER_ROW: usize = 1;
+/// Propagation rounds of each probe in presolve.
+const PROBING_PASSES: usize = 4;
 
 /// How a node's relaxation ended.
 enum NodeQp {
@@ -117,6 +127,7 @@ pub struct MiqpSolver {
     /// The integer columns.
     ints: Vec<usize>,
     rows: RowIndex,
+    probe: ProbeScratch,
     /// Presolved rows and bounds.
     rel_a: Vec<f64>,
     rel_l: Vec<f64>,
@@ -190,10 +201,7 @@ impl MiqpSolver {
         let is_int: Vec<bool> = problem.kinds.iter().map(|k| *k == VarKind::Integer).collect();
         let ints: Vec<usize> = (0..n).filter(|&j| is_int[j]).collect();
         let ni = ints.len();
-        let (cp, ri) = (problem.p.symbolic().col_ptr(), problem.p.symbolic().row_idx());
-        let maxdiag = (0..n)
-            .flat_map(|j| (cp[j]..cp[j + 1]).filter(move |&q| ri[q] == j))
-            .fold(0.0f64, |a, q| a.max(problem.p.val()[q]));
+        let reg_scale = curvature_scale(problem);
         // A placeholder relaxation; `rebuild_relaxation` below makes the real one.
         let elim = Elimination::new(problem, problem.a.val(), &problem.l, &problem.u, false)?;
         let mut relax = problem.clone();
@@ -206,6 +214,7 @@ impl MiqpSolver {
             orig: problem.clone(),
             is_int,
             rows: RowIndex::new(&problem.a),
+            probe: ProbeScratch::new(n),
             rel_a: problem.a.val().to_vec(),
             rel_l: problem.l.clone(),
             rel_u: problem.u.clone(),
@@ -224,8 +233,8 @@ impl MiqpSolver {
             rel_p: Vec::new(),
             rel_q: Vec::new(),
             reg: vec![0.0; ni],
-            reg_eps: settings.binary_regularization * if maxdiag > 0.0 { maxdiag } else { 1.0 },
-            reg_scale: if maxdiag > 0.0 { maxdiag } else { 1.0 },
+            reg_eps: settings.binary_regularization * reg_scale,
+            reg_scale,
             reg_const: 0.0,
             obj_shift: 0.0,
             node_lb: Vec::new(),
@@ -403,7 +412,7 @@ impl MiqpSolver {
         s.nodes = 0;
         s.qp_iterations = 0;
         s.start = if self.has_start { StartOutcome::Rejected } else { StartOutcome::NotGiven };
-        s.stats = MiqpStats { first_incumbent_s: f64::NAN, ..MiqpStats::default() };
+        s.stats = MiqpStats { first_incumbent_s: f64::NAN, root_bound: f64::NAN, ..MiqpStats::default() };
         self.cutoff = f64::INFINITY;
         self.reg_eps = self.settings.binary_regularization * self.reg_scale;
         // Pseudo-costs start afresh: measured on the planner's closed loop, those
@@ -512,6 +521,7 @@ impl MiqpSolver {
             }
             if !root_done {
                 root_done = true;
+                self.sol.stats.root_bound = obj;
                 self.qp.save_warm_state(&mut self.warm_root);
                 self.have_root_warm = true;
             }
@@ -573,6 +583,18 @@ impl MiqpSolver {
             s.gap = f64::INFINITY;
         }
     }
+}
+
+/// P's largest diagonal entry (1 if there is none): the scale of the binary
+/// regularisation, which keeps the node QPs' conditioning bounded. A penalty
+/// column with a far larger weight than the rest (the planner's slack, 1e3) makes
+/// ε, and what it costs every node bound, large against the objective.
+fn curvature_scale(problem: &QpProblem) -> f64 {
+    let (cp, ri, v) = (problem.p.symbolic().col_ptr(), problem.p.symbolic().row_idx(), problem.p.val());
+    let max = (0..problem.n())
+        .flat_map(|j| (cp[j]..cp[j + 1]).filter(move |&q| ri[q] == j))
+        .fold(0.0f64, |a, q| a.max(v[q]));
+    if max > 0.0 { max } else { 1.0 }
 }
 
 fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {

@@ -238,6 +238,224 @@ pub(crate) fn tighten_big_m(
     count
 }
 
+/// Scratch boxes of the probes, sized at setup.
+#[derive(Debug, Clone)]
+pub(crate) struct ProbeScratch {
+    lb0: Vec<f64>,
+    ub0: Vec<f64>,
+    lb1: Vec<f64>,
+    ub1: Vec<f64>,
+}
+
+impl ProbeScratch {
+    pub(crate) fn new(n: usize) -> Self {
+        Self { lb0: vec![0.0; n], ub0: vec![0.0; n], lb1: vec![0.0; n], ub1: vec![0.0; n] }
+    }
+}
+
+/// What probing did.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ProbeOutcome {
+    pub(crate) infeasible: bool,
+    /// Binaries fixed because one of their values propagates to a contradiction.
+    pub(crate) fixed: usize,
+    /// Coefficients tightened with the probed boxes.
+    pub(crate) coefficients: usize,
+}
+
+/// Probing on the free binaries. Each value of a binary y is propagated in turn;
+/// the box that y = v leaves holds for every feasible point with y = v, so:
+/// * a value that propagates to a contradiction fixes y to the other one;
+/// * a bound that both values imply holds at the root;
+/// * in a one-sided row `r + a·y ≤ u` the coefficient can use the probed box:
+///   for `a < 0` the row at y = 1 only has to allow max r over the y = 1 box
+///   (a becomes `min(0, u − max r)`), and for `a > 0` the row at y = 0 only max r
+///   over the y = 0 box (a and u both drop by `u − max r`).
+///
+/// This is what lifts the root bound on the planner's problems: there a region's
+/// binary switched off often forces another region on (Σ κ ≤ 3), whose rows then
+/// bound the same coordinate, so the big-M of the first row is far too large.
+/// `lb`/`ub` are the root's propagated box (tightened in place); the rows in
+/// `vals`, `l`, `u` are the presolved ones (changed in place).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn probe_binaries(
+    a: &SparseColMat<usize, f64>,
+    ri: &RowIndex,
+    vals: &mut [f64],
+    l: &mut [f64],
+    u: &mut [f64],
+    lb: &mut [f64],
+    ub: &mut [f64],
+    is_int: &[bool],
+    ints: &[usize],
+    int_tol: f64,
+    passes: usize,
+    s: &mut ProbeScratch,
+) -> ProbeOutcome {
+    let mut out = ProbeOutcome::default();
+    let (cp, rows) = (a.symbolic().col_ptr(), a.symbolic().row_idx());
+    for &j in ints {
+        if lb[j] != 0.0 || ub[j] != 1.0 {
+            continue;
+        }
+        s.lb0.copy_from_slice(lb);
+        s.ub0.copy_from_slice(ub);
+        s.ub0[j] = 0.0;
+        let dead0 = matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes), Propagation::Infeasible);
+        s.lb1.copy_from_slice(lb);
+        s.ub1.copy_from_slice(ub);
+        s.lb1[j] = 1.0;
+        let dead1 = matches!(propagate(ri, vals, l, u, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes), Propagation::Infeasible);
+        match (dead0, dead1) {
+            (true, true) => {
+                out.infeasible = true;
+                return out;
+            }
+            (true, false) | (false, true) => {
+                let (slb, sub) = if dead0 { (&s.lb1, &s.ub1) } else { (&s.lb0, &s.ub0) };
+                lb.copy_from_slice(slb);
+                ub.copy_from_slice(sub);
+                out.fixed += 1;
+                continue;
+            }
+            (false, false) => {}
+        }
+        for k in 0..lb.len() {
+            lb[k] = lb[k].max(s.lb0[k].min(s.lb1[k]));
+            ub[k] = ub[k].min(s.ub0[k].max(s.ub1[k]));
+        }
+        for p in cp[j]..cp[j + 1] {
+            let i = rows[p];
+            let sign = match (l[i].is_finite(), u[i].is_finite()) {
+                (false, true) => 1.0,
+                (true, false) => -1.0,
+                _ => continue,
+            };
+            let coef = sign * vals[p];
+            if coef == 0.0 {
+                continue;
+            }
+            // The rest of the row over the box of the value that relaxes it.
+            let (blb, bub) = if coef < 0.0 { (&s.lb1, &s.ub1) } else { (&s.lb0, &s.ub0) };
+            let act = activity_signed(ri, vals, i, blb, bub, sign);
+            let (lo, hi) = contribution(coef, blb[j], bub[j]);
+            let (_, rmax) = residual(&act, lo, hi);
+            if !rmax.is_finite() {
+                continue;
+            }
+            let rhs = if sign > 0.0 { u[i] } else { -l[i] };
+            let scale = rhs.abs().max(coef.abs()).max(1.0);
+            if coef < 0.0 {
+                let d = (rhs - coef) - rmax;
+                if d > 1e-7 * scale {
+                    // A sliver of slack so round-off never cuts a feasible point.
+                    vals[p] = sign * (coef + d * (1.0 - 1e-9)).min(0.0);
+                    out.coefficients += 1;
+                }
+            } else {
+                let d = rhs - rmax;
+                if d > 1e-7 * scale {
+                    let d = d * (1.0 - 1e-9);
+                    vals[p] = sign * (coef - d);
+                    if sign > 0.0 { u[i] -= d } else { l[i] += d }
+                    out.coefficients += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Cover probing: in a one-sided row over binaries only whose activity with every
+/// binary at its "bad" value (the one that raises the row) breaks the row, some
+/// binary must take its good value. Every feasible point therefore lies in the union
+/// of the boxes that probing each good value leaves, and the root box shrinks to
+/// that union. On the planner's problems these rows are Σ κ1..4 ≤ 3 (the head is
+/// in at least one region), and the union bounds each predicted state by the
+/// regions it can be in. Returns the number of rows whose union tightened the box,
+/// or None when the union is empty (infeasible).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn probe_covers(
+    ri: &RowIndex,
+    vals: &[f64],
+    l: &[f64],
+    u: &[f64],
+    lb: &mut [f64],
+    ub: &mut [f64],
+    is_int: &[bool],
+    int_tol: f64,
+    passes: usize,
+    s: &mut ProbeScratch,
+) -> Option<usize> {
+    let mut count = 0;
+    for i in 0..l.len() {
+        let sign = match (l[i].is_finite(), u[i].is_finite()) {
+            (false, true) => 1.0,
+            (true, false) => -1.0,
+            _ => continue,
+        };
+        let rhs = if sign > 0.0 { u[i] } else { -l[i] };
+        // Activity with every free binary at its bad value; the row must be over
+        // binaries (and fixed columns) only.
+        let (mut worst, mut free, mut only_binaries) = (0.0, 0usize, true);
+        for t in ri.row(i) {
+            let (a, j) = (sign * vals[ri.pos[t]], ri.col[t]);
+            if a == 0.0 {
+                continue;
+            }
+            if lb[j] == ub[j] {
+                worst += a * lb[j];
+            } else if is_int[j] && lb[j] == 0.0 && ub[j] == 1.0 {
+                worst += a.max(0.0);
+                free += 1;
+            } else {
+                only_binaries = false;
+                break;
+            }
+        }
+        if !only_binaries || free < 2 || !(worst > rhs + 1e-9 * rhs.abs().max(1.0)) {
+            continue;
+        }
+        s.lb1.iter_mut().for_each(|v| *v = f64::INFINITY);
+        s.ub1.iter_mut().for_each(|v| *v = f64::NEG_INFINITY);
+        let mut any = false;
+        for t in ri.row(i) {
+            let (a, j) = (sign * vals[ri.pos[t]], ri.col[t]);
+            if a == 0.0 || lb[j] == ub[j] {
+                continue;
+            }
+            s.lb0.copy_from_slice(lb);
+            s.ub0.copy_from_slice(ub);
+            // The good value lowers the row.
+            if a > 0.0 { s.ub0[j] = 0.0 } else { s.lb0[j] = 1.0 }
+            if matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes), Propagation::Infeasible) {
+                continue;
+            }
+            any = true;
+            for k in 0..lb.len() {
+                s.lb1[k] = s.lb1[k].min(s.lb0[k]);
+                s.ub1[k] = s.ub1[k].max(s.ub0[k]);
+            }
+        }
+        if !any {
+            return None;
+        }
+        let mut tightened = false;
+        for k in 0..lb.len() {
+            if s.lb1[k] > lb[k] {
+                lb[k] = s.lb1[k];
+                tightened = true;
+            }
+            if s.ub1[k] < ub[k] {
+                ub[k] = s.ub1[k];
+                tightened = true;
+            }
+        }
+        count += usize::from(tightened);
+    }
+    Some(count)
+}
+
 fn activity_signed(ri: &RowIndex, vals: &[f64], i: usize, lb: &[f64], ub: &[f64], sign: f64) -> Activity {
     let mut act = Activity::default();
     for t in ri.row(i) {
@@ -276,6 +494,55 @@ mod tests {
         let (mut lb, mut ub) = (vec![0.0, 0.0], vec![1.0, 1.0]);
         let r = propagate(&ri, a.val(), &[3.0], &[f64::INFINITY], &mut lb, &mut ub, &[true, true], 1e-6, 5);
         assert!(matches!(r, Propagation::Infeasible));
+    }
+
+    /// Columns z, y, w: rows −z − 10y ≤ −3 (z ≥ 3 unless y), −z − 10w ≤ −5
+    /// (z ≥ 5 unless w), y + w ≤ 1 (at most one row switched off); z in [0, 10].
+    /// Whichever binary is 1, the other row holds, so z ≥ 3 always.
+    fn two_regions() -> (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+        let trip = [(0, 0, -1.0), (0, 1, -10.0), (1, 0, -1.0), (1, 2, -10.0), (2, 1, 1.0), (2, 2, 1.0)];
+        let a = csc_from_triplets(3, 3, &trip).unwrap();
+        (a, vec![f64::NEG_INFINITY; 3], vec![-3.0, -5.0, 1.0], vec![0.0; 3], vec![10.0, 1.0, 1.0])
+    }
+
+    #[test]
+    fn probing_cuts_a_big_m_to_what_the_other_region_implies() {
+        let (a, mut l, mut u, mut lb, mut ub) = two_regions();
+        let ri = RowIndex::new(&a);
+        let mut vals = a.val().to_vec();
+        let is_int = [false, true, true];
+        let mut s = ProbeScratch::new(3);
+        let r = probe_binaries(&a, &ri, &mut vals, &mut l, &mut u, &mut lb, &mut ub, &is_int, &[1, 2], 1e-6, 4, &mut s);
+        assert!(!r.infeasible && r.fixed == 0);
+        // y = 1 forces w = 0, so z ≥ 5 and row 0 needs no big-M at all: z ≥ 3.
+        let y_in_row0 = a.symbolic().col_ptr()[1];
+        assert_eq!(vals[y_in_row0], 0.0);
+        // w = 1 forces y = 0, so z ≥ 3: row 1's big-M shrinks from 10 to 2.
+        let w_in_row1 = a.symbolic().col_ptr()[2];
+        assert!((vals[w_in_row1] + 2.0).abs() < 1e-6, "{}", vals[w_in_row1]);
+        // Both values of y leave z ≥ 3.
+        assert!(lb[0] > 3.0 - 1e-6, "{}", lb[0]);
+        // Every integer point keeps its feasibility: (z, y, w) = (3, 0, 1) and (5, 1, 0).
+        for x in [[3.0, 0.0, 1.0], [5.0, 1.0, 0.0]] {
+            for i in 0..3 {
+                let act: f64 = ri.row(i).map(|t| vals[ri.pos[t]] * x[ri.col[t]]).sum();
+                assert!(act <= u[i] + 1e-9 && act >= l[i] - 1e-9, "row {i} cuts {x:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn cover_probing_bounds_by_the_union_of_the_cases() {
+        let (a, l, u, mut lb, mut ub) = two_regions();
+        let ri = RowIndex::new(&a);
+        let mut s = ProbeScratch::new(3);
+        let r = probe_covers(&ri, a.val(), &l, &u, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s);
+        assert_eq!(r, Some(1));
+        // y + w ≤ 1: y = 0 (z ≥ 3) or w = 0 (z ≥ 5).
+        assert!(lb[0] > 3.0 - 1e-6 && lb[0] < 3.0 + 1e-6, "{}", lb[0]);
+        // With z ≤ 2 neither case is possible.
+        let (mut lb, mut ub) = (vec![0.0; 3], vec![2.0, 1.0, 1.0]);
+        assert_eq!(probe_covers(&ri, a.val(), &l, &u, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s), None);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use super::presolve::{self, Propagation};
 use super::reduce::Elimination;
-use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, PROPAGATION_PASSES};
+use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
 use crate::clock::Clock;
 use crate::solution::Status;
 use crate::{Error, QpSolver, VarKind};
@@ -70,7 +70,56 @@ impl MiqpSolver {
                 &self.is_int,
             );
         }
+        if self.settings.probing {
+            if !self.probe_presolve() {
+                return false;
+            }
+            self.root_prop_lb.copy_from_slice(&self.prop_lb);
+            self.root_prop_ub.copy_from_slice(&self.prop_ub);
+            for &j in &self.ints {
+                self.root_lb[j] = self.prop_lb[j];
+                self.root_ub[j] = self.prop_ub[j];
+            }
+        }
         true
+    }
+
+    /// Cover probing, then probing on each free binary (which starts from the box
+    /// the covers left). A second round found nothing more on the planner's
+    /// problems. False: infeasible.
+    fn probe_presolve(&mut self) -> bool {
+        match presolve::probe_covers(
+            &self.rows,
+            &self.rel_a,
+            &self.rel_l,
+            &self.rel_u,
+            &mut self.prop_lb,
+            &mut self.prop_ub,
+            &self.is_int,
+            self.settings.int_tol,
+            PROBING_PASSES,
+            &mut self.probe,
+        ) {
+            None => return false,
+            Some(c) => self.sol.stats.covers_probed = c,
+        }
+        let r = presolve::probe_binaries(
+            &self.orig.a,
+            &self.rows,
+            &mut self.rel_a,
+            &mut self.rel_l,
+            &mut self.rel_u,
+            &mut self.prop_lb,
+            &mut self.prop_ub,
+            &self.is_int,
+            &self.ints,
+            self.settings.int_tol,
+            PROBING_PASSES,
+            &mut self.probe,
+        );
+        self.sol.stats.fixed_by_probing = r.fixed;
+        self.sol.stats.big_m_probed = r.coefficients;
+        !r.infeasible
     }
 
     /// Map the presolved data through the elimination, add the regularisation, and
@@ -143,6 +192,12 @@ impl MiqpSolver {
         relax.kinds = alloc::vec![VarKind::Continuous; nq];
         let mut qp_settings = self.settings.qp;
         qp_settings.time_limit = f64::INFINITY;
+        // A node QP that has not converged after as many iterations as it has
+        // columns and rows is stalling on round-off (small ε): stop it early and
+        // let the retries (cold, then a larger ε) take over. Uncapped, one such node
+        // of the experiment's plan spent 100 000 iterations (1.3 s).
+        let cap = NODE_QP_ITER_PER_ROW * (relax.n() + relax.m()) + 100;
+        qp_settings.max_iter = qp_settings.max_iter.min(cap);
         self.qp = QpSolver::new_relaxation(&relax, qp_settings)?;
         self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
         self.resize_qp_buffers(nq);
@@ -217,7 +272,8 @@ impl MiqpSolver {
         matches!(self.propagate_from_node(4 * PROPAGATION_PASSES), Propagation::Infeasible)
     }
 
-    /// Propagate over the original rows from the root's propagated box with the
+    /// Propagate over the presolved rows (valid for every feasible point, and
+    /// tighter than the original ones) from the root's propagated box with the
     /// current node's integer bounds, into `prop_lb` / `prop_ub`.
     fn propagate_from_node(&mut self, passes: usize) -> Propagation {
         self.prop_lb.copy_from_slice(&self.root_prop_lb);
@@ -228,9 +284,9 @@ impl MiqpSolver {
         }
         presolve::propagate(
             &self.rows,
-            self.orig.a.val(),
-            &self.orig.l,
-            &self.orig.u,
+            &self.rel_a,
+            &self.rel_l,
+            &self.rel_u,
             &mut self.prop_lb,
             &mut self.prop_ub,
             &self.is_int,

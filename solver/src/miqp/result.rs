@@ -60,8 +60,14 @@ pub struct MiqpStats {
     pub fixed_by_presolve: usize,
     /// Integer bounds tightened by presolve (fixings included).
     pub bounds_tightened: usize,
-    /// Big-M coefficients tightened.
+    /// Big-M coefficients tightened with the root's propagated bounds.
     pub big_m_tightened: usize,
+    /// Binaries fixed by probing (one value propagates to a contradiction).
+    pub fixed_by_probing: usize,
+    /// Rows whose cover probing tightened the root box.
+    pub covers_probed: usize,
+    /// Coefficients tightened with the bounds that probing a binary implies.
+    pub big_m_probed: usize,
     /// Nodes proven infeasible by bound propagation (no QP solved).
     pub propagation_prunes: usize,
     /// Nodes whose integer bounds propagation tightened.
@@ -82,6 +88,9 @@ pub struct MiqpStats {
     pub regularization_raised: usize,
     /// Nodes whose relaxation failed even from a cold start.
     pub unresolved: usize,
+    /// Objective of the root relaxation, in the original units (NaN if it was not
+    /// solved).
+    pub root_bound: f64,
     /// Time to the first incumbent (NaN if none), seconds.
     pub first_incumbent_s: f64,
 }

@@ -45,6 +45,10 @@ pub struct MiqpSettings {
     /// Tighten the big-M coefficient of binaries in one-sided rows to what the
     /// propagated bounds allow. Needs `presolve`. Default `true`.
     pub tighten_big_m: bool,
+    /// Probing in presolve: each free binary's two values are propagated in turn,
+    /// which fixes binaries, tightens bounds, and tightens big-M coefficients with
+    /// the bounds each value implies. Needs `presolve`. Default `true`.
+    pub probing: bool,
     /// Rounding heuristic at the root (integers rounded and fixed, one QP). Default `true`.
     pub rounding: bool,
     /// Strong-branching probes per variable and direction before its pseudo-cost is
@@ -54,15 +58,20 @@ pub struct MiqpSettings {
     /// Most candidates probed by strong branching at one node. Default `8`.
     pub strong_candidates: usize,
     /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
-    /// of width one (binaries), relative to the largest diagonal of P. The term is
-    /// zero at both integer values and ≤ 0 between them, so the optimum is unchanged
-    /// and node bounds stay valid, while a P that is singular in the binaries becomes
-    /// definite (no proximal rounds, and the dual bound is available). `0` switches
-    /// it off (the node QPs then take the proximal path, and a degenerate infeasible
-    /// leaf can stay undecided: the result then says `NumericalError`).
-    /// The default `1e-6` was measured on the planner's Example 1: at 1e-5 the
-    /// weaker bounds (up to ε/4 per fractional binary) took 8224 nodes instead of 109.
-    /// Default `1e-6`.
+    /// of width one (binaries), relative to the largest diagonal of P. The
+    /// term is zero at both integer values and ≤ 0 between them, so the optimum is
+    /// unchanged and node bounds stay valid, while a P that is singular in the
+    /// binaries becomes definite (no proximal rounds, and the dual bound is
+    /// available). `0` switches it off (the node QPs then take the proximal path, and
+    /// a degenerate infeasible leaf can stay undecided: the result then says
+    /// `NumericalError`). Each fractional binary costs the bound up to ε/4, so ε
+    /// should be as small as the node QPs' conditioning allows. Measured on cold
+    /// solves of the planner's closed-loop problems (Example 1, 33 samples; the
+    /// experiment, 18, with its slack's σ² weight lowered to 1): at 3e-7 the worst
+    /// took 137 and 63 nodes, against 8251 and 6643 at 1e-6. But in the planner's
+    /// own warm closed loop of the experiment, 3e-7 (and 1e-6 with the lowered
+    /// weight) let node QPs stall for minutes, which is not understood yet; so the
+    /// default stays `1e-6`.
     pub binary_regularization: f64,
 }
 
@@ -81,6 +90,7 @@ impl Default for MiqpSettings {
             node_propagation: true,
             reduced_cost_fixing: true,
             tighten_big_m: true,
+            probing: true,
             rounding: true,
             reliability: 1,
             strong_candidates: 8,
@@ -143,7 +153,7 @@ macro_rules! setters {
 
 setters! {
     qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
-    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, rounding: bool, reliability: u32,
+    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, reliability: u32,
     strong_candidates: usize, binary_regularization: f64,
 }
 

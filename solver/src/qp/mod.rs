@@ -768,8 +768,7 @@ impl QpSolver {
         check_vec("A values", values, self.orig.a.val().len())?;
         self.orig.a.val_mut().copy_from_slice(values);
         self.a.gather_values(self.orig.a.val());
-        let (e, d) = (self.scaling.e.clone(), self.scaling.d.clone());
-        self.a.scale(&e, &d);
+        self.a.scale(&self.scaling.e, &self.scaling.d);
         // H depends on P alone: only the Gram factor of the working set changes.
         self.rebuild_gram();
         Ok(())

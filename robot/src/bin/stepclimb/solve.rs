@@ -31,6 +31,9 @@ pub struct SolveArgs {
     /// Branch and bound: switch off big-M tightening only.
     #[arg(long)]
     pub no_big_m: bool,
+    /// Branch and bound: switch off probing in presolve.
+    #[arg(long)]
+    pub no_probing: bool,
     /// Branch and bound: switch off node propagation.
     #[arg(long)]
     pub no_node_propagation: bool,
@@ -150,7 +153,7 @@ fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
         b = b.binary_regularization(e);
     }
     b = b.eliminate_equalities(!a.no_elimination);
-    b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding);
+    b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).probing(!a.no_probing).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding);
     b.build().map_err(|e| e.to_string())
 }
 
@@ -181,6 +184,10 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
                 "fixed_by_presolve": st.fixed_by_presolve,
                 "bounds_tightened": st.bounds_tightened,
                 "big_m_tightened": st.big_m_tightened,
+                "fixed_by_probing": st.fixed_by_probing,
+                "big_m_probed": st.big_m_probed,
+                "covers_probed": st.covers_probed,
+                "root_bound": finite_or_null(st.root_bound),
                 "propagation_prunes": st.propagation_prunes,
                 "node_fixings": st.node_fixings,
                 "strong_probes": st.strong_probes,
@@ -190,6 +197,8 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
                 "incumbents_rounding": st.incumbents_rounding,
                 "incumbents_tree": st.incumbents_tree,
                 "unresolved": st.unresolved,
+                "regularization_raised": st.regularization_raised,
+                "reduced_cost_fixings": st.reduced_cost_fixings,
                 "first_incumbent_s": finite_or_null(st.first_incumbent_s),
             },
             "x": Value::Object(x),
