@@ -214,25 +214,7 @@ pub(crate) fn tighten_big_m(
             if !rmax.is_finite() {
                 continue;
             }
-            let rhs = if sign > 0.0 { u[i] } else { -l[i] };
-            let scale = rhs.abs().max(a.abs()).max(1.0);
-            if a < 0.0 {
-                let d = (rhs - a) - rmax;
-                if d > 1e-7 * scale {
-                    // Keep a sliver of slack so round-off never cuts a feasible point.
-                    let new_a = (a + d * (1.0 - 1e-9)).min(0.0);
-                    vals[p] = sign * new_a;
-                    count += 1;
-                }
-            } else {
-                let d = rhs - rmax;
-                if d > 1e-7 * scale {
-                    let d = d * (1.0 - 1e-9);
-                    vals[p] = sign * (a - d);
-                    if sign > 0.0 { u[i] -= d } else { l[i] += d }
-                    count += 1;
-                }
-            }
+            count += usize::from(cut_coefficient(vals, l, u, i, p, sign, a, rmax));
         }
     }
     count
@@ -343,24 +325,7 @@ pub(crate) fn probe_binaries(
             if !rmax.is_finite() {
                 continue;
             }
-            let rhs = if sign > 0.0 { u[i] } else { -l[i] };
-            let scale = rhs.abs().max(coef.abs()).max(1.0);
-            if coef < 0.0 {
-                let d = (rhs - coef) - rmax;
-                if d > 1e-7 * scale {
-                    // A sliver of slack so round-off never cuts a feasible point.
-                    vals[p] = sign * (coef + d * (1.0 - 1e-9)).min(0.0);
-                    out.coefficients += 1;
-                }
-            } else {
-                let d = rhs - rmax;
-                if d > 1e-7 * scale {
-                    let d = d * (1.0 - 1e-9);
-                    vals[p] = sign * (coef - d);
-                    if sign > 0.0 { u[i] -= d } else { l[i] += d }
-                    out.coefficients += 1;
-                }
-            }
+            out.coefficients += usize::from(cut_coefficient(vals, l, u, i, p, sign, coef, rmax));
         }
     }
     out
@@ -454,6 +419,32 @@ pub(crate) fn probe_covers(
         count += usize::from(tightened);
     }
     Some(count)
+}
+
+/// Cut the coefficient `a` (sign-adjusted, at CSC position `p`) of a binary in
+/// row i, seen as `r + a·y ≤ rhs`, where `rmax` bounds r on the points with the
+/// value of y that relaxes the row (y = 1 for a < 0, y = 0 for a > 0):
+/// * a < 0: at y = 1 the row only has to allow rmax, so a becomes min(0, rhs − rmax);
+/// * a > 0: at y = 0 it only has to allow rmax, so a and rhs both drop by rhs − rmax.
+///
+/// A sliver of slack stays so that round-off never cuts a feasible point. Returns
+/// whether it changed anything.
+#[allow(clippy::too_many_arguments)]
+fn cut_coefficient(vals: &mut [f64], l: &mut [f64], u: &mut [f64], i: usize, p: usize, sign: f64, a: f64, rmax: f64) -> bool {
+    let rhs = if sign > 0.0 { u[i] } else { -l[i] };
+    let scale = rhs.abs().max(a.abs()).max(1.0);
+    let d = if a < 0.0 { (rhs - a) - rmax } else { rhs - rmax };
+    if !(d > 1e-7 * scale) {
+        return false;
+    }
+    let d = d * (1.0 - 1e-9);
+    if a < 0.0 {
+        vals[p] = sign * (a + d).min(0.0);
+    } else {
+        vals[p] = sign * (a - d);
+        if sign > 0.0 { u[i] -= d } else { l[i] += d }
+    }
+    true
 }
 
 fn activity_signed(ri: &RowIndex, vals: &[f64], i: usize, lb: &[f64], ub: &[f64], sign: f64) -> Activity {
