@@ -144,7 +144,13 @@ impl MiqpSolver {
         let red = &self.elim.reduced;
         self.qp.update_q(&self.rel_q)?;
         self.obj_shift = red.c0 + self.reg_const - self.qp.problem().c0;
-        self.qp.update_bounds(Some(&red.l), Some(&red.u), Some(&red.lb), Some(&red.ub))
+        self.qp.update_bounds(Some(&red.l), Some(&red.u), Some(&red.lb), Some(&red.ub))?;
+        if !self.have_root_warm {
+            // A or P changed (presolve cuts big-M values anew each solve): the QP's
+            // scale from setup no longer fits the data.
+            self.qp.rescale()?;
+        }
+        Ok(())
     }
 
     /// The reduced P and q plus ε(x − lo)(x − hi) for every integer of width at most

@@ -66,11 +66,10 @@ pub struct MiqpSettings {
     /// a degenerate infeasible leaf can stay undecided: the result then says
     /// `NumericalError`). Each fractional binary costs the bound up to ε/4, so ε
     /// should be as small as the node QPs' conditioning allows. Measured on cold
-    /// solves of the planner's closed-loop problems (Example 1, 33 samples; the
-    /// experiment, 18, with its slack's σ² weight lowered to 1): at 3e-7 the worst
-    /// took 137 and 63 nodes, against 8251 and 6643 at 1e-6. But in the planner's
-    /// own warm closed loop of the experiment, 3e-7 (and 1e-6 with the lowered
-    /// weight) let node QPs stall for minutes, which is not understood yet; so the
+    /// solves of the planner's closed-loop problems (Example 1, 33 samples): at
+    /// 3e-7 the worst took 137 nodes, against 8251 at 1e-6; but at 3e-7 node QPs
+    /// of the experiment's warm closed loop still fail to converge now and then
+    /// (one sample: 1.3 million QP iterations over 3975 nodes, 25 s), so the
     /// default stays `1e-6`.
     pub binary_regularization: f64,
 }

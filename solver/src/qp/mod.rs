@@ -734,6 +734,23 @@ impl QpSolver {
         }
     }
 
+    /// Equilibrate afresh on the current data and refactorise; the working set is
+    /// dropped (its multipliers belong to the old scale). For a caller whose data
+    /// drifted far from what setup saw: the branch-and-bound relaxation, whose
+    /// presolve rewrites big-M coefficients every solve. Kept from the first
+    /// sample, the scale left the experiment's node QPs stalling (one plan took
+    /// 9.7 s instead of 12 ms). No allocation.
+    pub fn rescale(&mut self) -> Result<(), Error> {
+        self.p.gather_values(self.orig.p.val());
+        self.a.gather_values(self.orig.a.val());
+        self.q.copy_from_slice(&self.orig.q);
+        self.scaling.recompute(&mut self.p, &mut self.a, &mut self.q, self.settings.scaling_iters);
+        self.scale_bounds();
+        self.reset_warm_start();
+        self.force_prox = false;
+        self.refactorize()
+    }
+
     /// Replace the values of P (same sparsity pattern, CSC order of the original).
     /// Refactorises H and the working set's Gram factor; keeps the scaling.
     pub fn update_p_values(&mut self, values: &[f64]) -> Result<(), Error> {

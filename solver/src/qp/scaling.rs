@@ -16,6 +16,9 @@ pub(crate) struct Scaling {
     pub e: Vec<f64>,
     /// Cost scale c.
     pub c: f64,
+    /// Scratch of one Ruiz pass: column and row norms (n, m).
+    col: Vec<f64>,
+    row: Vec<f64>,
 }
 
 const MIN_SCALE: f64 = 1e-4;
@@ -31,17 +34,25 @@ fn clamp_inv_sqrt(norm: f64) -> f64 {
 
 impl Scaling {
     pub(crate) fn identity(n: usize, m: usize) -> Self {
-        Self { d: vec![1.0; n], e: vec![1.0; m], c: 1.0 }
+        Self { d: vec![1.0; n], e: vec![1.0; m], c: 1.0, col: vec![0.0; n], row: vec![0.0; m] }
     }
 
     /// Compute the scaling and apply it in place to `p` (n×n CSR, symmetric),
     /// `a` (m×n CSR) and `q`.
     pub(crate) fn equilibrate(p: &mut Csr, a: &mut Csr, q: &mut [f64], iters: usize) -> Self {
-        let n = q.len();
-        let m = a.nrows();
-        let mut s = Self::identity(n, m);
-        let mut col = vec![0.0; n];
-        let mut row = vec![0.0; m];
+        let mut s = Self::identity(q.len(), a.nrows());
+        s.recompute(p, a, q, iters);
+        s
+    }
+
+    /// Compute the scaling afresh for unscaled `p`, `a`, `q` and apply it in place,
+    /// without allocating (the sizes are those of setup).
+    pub(crate) fn recompute(&mut self, p: &mut Csr, a: &mut Csr, q: &mut [f64], iters: usize) {
+        let (n, m) = (q.len(), a.nrows());
+        self.d.iter_mut().for_each(|v| *v = 1.0);
+        self.e.iter_mut().for_each(|v| *v = 1.0);
+        self.c = 1.0;
+        let (col, row) = (&mut self.col, &mut self.row);
         for _ in 0..iters {
             col.iter_mut().for_each(|v| *v = 0.0);
             row.iter_mut().for_each(|v| *v = 0.0);
@@ -57,16 +68,17 @@ impl Scaling {
                     row[i] = f64::max(row[i], v.abs());
                 }
             }
-            let dcol: Vec<f64> = col.iter().map(|&v| clamp_inv_sqrt(v)).collect();
-            let erow: Vec<f64> = row.iter().map(|&v| clamp_inv_sqrt(v)).collect();
-            p.scale(&dcol, &dcol);
-            a.scale(&erow, &dcol);
+            // The norms become this pass's scale factors.
+            col.iter_mut().for_each(|v| *v = clamp_inv_sqrt(*v));
+            row.iter_mut().for_each(|v| *v = clamp_inv_sqrt(*v));
+            p.scale(col, col);
+            a.scale(row, col);
             for j in 0..n {
-                q[j] *= dcol[j];
-                s.d[j] *= dcol[j];
+                q[j] *= col[j];
+                self.d[j] *= col[j];
             }
             for i in 0..m {
-                s.e[i] *= erow[i];
+                self.e[i] *= row[i];
             }
         }
         // Cost scale: bring the mean column norm of P and the size of q near 1.
@@ -81,8 +93,7 @@ impl Scaling {
             let c = if norm < 1e-8 { 1.0 } else { (1.0 / norm).clamp(MIN_SCALE, MAX_SCALE) };
             p.scale_all(c);
             q.iter_mut().for_each(|v| *v *= c);
-            s.c = c;
+            self.c = c;
         }
-        s
     }
 }
