@@ -50,14 +50,10 @@ impl MiqpSolver {
             Propagation::Infeasible => return false,
             Propagation::Tightened(count) => self.sol.stats.bounds_tightened = count,
         }
-        self.root_prop_lb.copy_from_slice(&self.prop_lb);
-        self.root_prop_ub.copy_from_slice(&self.prop_ub);
         for &j in &self.ints {
             if self.prop_lb[j] == self.prop_ub[j] && self.root_lb[j] < self.root_ub[j] {
                 self.sol.stats.fixed_by_presolve += 1;
             }
-            self.root_lb[j] = self.prop_lb[j];
-            self.root_ub[j] = self.prop_ub[j];
         }
         if self.settings.tighten_big_m {
             self.sol.stats.big_m_tightened = presolve::tighten_big_m(
@@ -70,16 +66,16 @@ impl MiqpSolver {
                 &self.is_int,
             );
         }
-        if self.settings.probing {
-            if !self.probe_presolve() {
-                return false;
-            }
-            self.root_prop_lb.copy_from_slice(&self.prop_lb);
-            self.root_prop_ub.copy_from_slice(&self.prop_ub);
-            for &j in &self.ints {
-                self.root_lb[j] = self.prop_lb[j];
-                self.root_ub[j] = self.prop_ub[j];
-            }
+        if self.settings.probing && !self.probe_presolve() {
+            return false;
+        }
+        // The propagated (and probed) box: where node propagation starts, and the
+        // integer bounds of the root.
+        self.root_prop_lb.copy_from_slice(&self.prop_lb);
+        self.root_prop_ub.copy_from_slice(&self.prop_ub);
+        for &j in &self.ints {
+            self.root_lb[j] = self.prop_lb[j];
+            self.root_ub[j] = self.prop_ub[j];
         }
         true
     }
