@@ -93,13 +93,13 @@ impl QpProblem {
         self.kinds.iter().filter(|k| **k == VarKind::Integer).count()
     }
 
-    /// ½xᵀPx + qᵀx + c0.
+    /// ½xᵀPx + qᵀx + c0. No allocation (solvers call it after every solve).
     pub fn objective(&self, x: &[f64]) -> f64 {
-        let mut px = alloc::vec![0.0; self.n()];
-        csc_matvec(&self.p, x, &mut px);
+        let (cp, ri, val) = (self.p.symbolic().col_ptr(), self.p.symbolic().row_idx(), self.p.val());
         let mut f = self.c0;
         for j in 0..self.n() {
-            f += x[j] * (0.5 * px[j] + self.q[j]);
+            let px_j: f64 = (cp[j]..cp[j + 1]).map(|k| val[k] * x[ri[k]]).sum();
+            f += x[j] * (0.5 * px_j + self.q[j]);
         }
         f
     }
@@ -189,7 +189,7 @@ pub(crate) fn check_bounds(what: &'static str, lo: &[f64], hi: &[f64]) -> Result
 }
 
 /// Exact symmetry of the stored pattern and values (a missing mirror counts as 0).
-fn check_symmetric(p: &SparseColMat<usize, f64>) -> Result<(), Error> {
+pub(crate) fn check_symmetric(p: &SparseColMat<usize, f64>) -> Result<(), Error> {
     let n = p.ncols();
     let cp = p.symbolic().col_ptr();
     let ri = p.symbolic().row_idx();

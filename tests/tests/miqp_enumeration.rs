@@ -3,6 +3,8 @@
 
 use proptest::prelude::*;
 use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus, StartOutcome};
+use solver::problem::csc_from_triplets;
+use solver::{QpProblem, VarKind};
 use stepclimb_tests::miqp_gen::{enumerate, random_miqp};
 
 fn rel_err(a: f64, b: f64) -> f64 {
@@ -24,6 +26,8 @@ fn check(seed: u64, nc: usize, nb: usize, rows: usize, settings: MiqpSettings) -
             prop_assert!(sol.bound <= sol.objective + 1e-12);
             prop_assert!(sol.abs_gap <= 1e-6 + 1e-12 || sol.gap <= 1e-6 + 1e-12, "gap {} / {}", sol.abs_gap, sol.gap);
             prop_assert!(sol.bound <= f + 1e-9 * f.abs().max(1.0), "bound {} above the optimum {}", sol.bound, f);
+            let root = sol.stats.root_bound;
+            prop_assert!(root <= f + 1e-7 * f.abs().max(1.0), "root bound {} above the optimum {}", root, f);
             // The incumbent is integral and its objective is what it says.
             for j in 0..prob.n() {
                 if prob.kinds[j] == solver::VarKind::Integer {
@@ -59,6 +63,15 @@ proptest! {
     }
 
     /// A feasible start is used, and the answer does not change.
+    /// A heavy binary regularisation weakens the regularised node bounds by up to
+    /// ε/4 per fractional binary; the Lagrangian lift must win that back without
+    /// ever lifting a node above its true relaxation (which would prune optima).
+    #[test]
+    fn matches_enumeration_with_a_heavy_regularisation(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=10, rows in 0usize..8) {
+        let s = MiqpSettings::builder().binary_regularization(0.05).build().unwrap();
+        check(seed, nc, nb, rows, s)?;
+    }
+
     #[test]
     fn a_feasible_start_is_used(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=8, rows in 0usize..8) {
         let prob = random_miqp(seed, nc, nb, rows);
@@ -137,4 +150,22 @@ fn node_limit_returns_incumbent_and_bound() {
         return;
     }
     panic!("no seed hit the node limit");
+}
+
+/// min (x − 0.3)² with a binary y that costs nothing and binds nothing
+/// (x − y ≤ 0.9). The regularised root puts y at ½ and is ε/4 below the true
+/// relaxation (0); the root bound must still be 0, and the root proves optimality.
+#[test]
+fn a_free_binary_costs_the_root_bound_nothing() {
+    let p = csc_from_triplets(2, 2, &[(0, 0, 2.0)]).unwrap();
+    let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, -1.0)]).unwrap();
+    let mut prob = QpProblem::new(p, vec![-0.6, 0.0], 0.09, a, vec![f64::NEG_INFINITY], vec![0.9], vec![0.0, 0.0], vec![1.0, 1.0]).unwrap();
+    prob.kinds[1] = VarKind::Integer;
+    // ε = 0.1 · max diag P = 0.2: the regularised root would be −0.05.
+    let settings = MiqpSettings::builder().binary_regularization(0.1).presolve(false).rounding(false).build().unwrap();
+    let mut s = MiqpSolver::new(&prob, settings).unwrap();
+    let sol = s.solve();
+    assert_eq!(sol.status, MiqpStatus::Optimal);
+    assert!(sol.objective.abs() <= 1e-9, "objective {}", sol.objective);
+    assert!(sol.stats.root_bound.abs() <= 1e-9, "root bound {}", sol.stats.root_bound);
 }

@@ -18,6 +18,11 @@
 //!    them: integer points keep their objective and node bounds stay valid lower
 //!    bounds, but a `P` that is singular in the binaries (the planner's κ carry no
 //!    cost) becomes definite. That is what makes the dual bound usable inside a node.
+//!    The term pulls free binaries to ½, where it charges ε/4 each; a node's bound
+//!    adds that back by Lagrangian duality (`regularisation_lift`), so the bound is
+//!    the true relaxation's up to the binaries the rows hold away from ½. With
+//!    the plain regularised bound, five of the experiment's plans never closed
+//!    (one million nodes); with the lift they take 58–81 nodes.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
 //!    relaxation, from strong-branching probes that come out integral, and from the
@@ -68,7 +73,7 @@ use crate::qp::{QpSolver, WarmState};
 use crate::solution::ActiveBound;
 use crate::{Error, QpProblem, VarKind};
 use incumbent::Source;
-use presolve::{ProbeScratch, RowIndex};
+use presolve::{ProbeScratch, RowIndex, RowQueue};
 use reduce::Elimination;
 pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
 pub use settings::{MiqpSettings, MiqpSettingsBuilder};
@@ -128,6 +133,10 @@ pub struct MiqpSolver {
     ints: Vec<usize>,
     rows: RowIndex,
     probe: ProbeScratch,
+    /// Node propagation's row queue, and the integer columns whose bounds differ
+    /// from the root's propagated box (where it starts).
+    queue: RowQueue,
+    seed_cols: Vec<usize>,
     /// Presolved rows and bounds.
     rel_a: Vec<f64>,
     rel_l: Vec<f64>,
@@ -160,6 +169,9 @@ pub struct MiqpSolver {
     reg_const: f64,
     /// Original objective = QP objective + this.
     obj_shift: f64,
+    /// The last solved node QP's regularised objective, in original units (the
+    /// node's bound is this plus the regularisation lift).
+    node_reg_obj: f64,
     node_lb: Vec<f64>,
     node_ub: Vec<f64>,
     fix_lb: Vec<f64>,
@@ -214,7 +226,9 @@ impl MiqpSolver {
             orig: problem.clone(),
             is_int,
             rows: RowIndex::new(&problem.a),
-            probe: ProbeScratch::new(n),
+            probe: ProbeScratch::new(n, m),
+            queue: RowQueue::new(m),
+            seed_cols: Vec::with_capacity(n),
             rel_a: problem.a.val().to_vec(),
             rel_l: problem.l.clone(),
             rel_u: problem.u.clone(),
@@ -237,6 +251,7 @@ impl MiqpSolver {
             reg_scale,
             reg_const: 0.0,
             obj_shift: 0.0,
+            node_reg_obj: 0.0,
             node_lb: Vec::new(),
             node_ub: Vec::new(),
             fix_lb: Vec::new(),
@@ -347,7 +362,9 @@ impl MiqpSolver {
         self.orig.replace_bounds(l, u, lb, ub)
     }
 
-    /// Replace the values of A (same pattern, CSC order).
+    /// Replace the values of A (same pattern, CSC order). New coefficients in an
+    /// equality row make the next solve rebuild the equality elimination, which
+    /// allocates; other rows change values only.
     pub fn update_a_values(&mut self, values: &[f64]) -> Result<(), Error> {
         check_vec("A values", values, self.orig.a.val().len())?;
         self.orig.a.val_mut().copy_from_slice(values);
@@ -526,7 +543,7 @@ impl MiqpSolver {
                 self.have_root_warm = true;
             }
             self.x_node.copy_from_slice(&self.qp.solution().x);
-            self.reduced_cost_fixing(obj);
+            self.reduced_cost_fixing(self.node_reg_obj);
             if self.most_fractional().is_none() {
                 self.offer_incumbent_from_qp(clock, t0, Source::Tree);
                 current = None;

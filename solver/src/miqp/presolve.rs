@@ -8,12 +8,15 @@ use alloc::vec::Vec;
 use faer::sparse::SparseColMat;
 
 /// A by-row view of A's pattern that points into the CSC value array, so the
-/// values can change (same pattern) without rebuilding it.
+/// values can change (same pattern) without rebuilding it; and A's column → rows
+/// pattern, which tells propagation what a changed bound touches.
 #[derive(Debug, Clone)]
 pub(crate) struct RowIndex {
     start: Vec<usize>,
     col: Vec<usize>,
     pos: Vec<usize>,
+    col_start: Vec<usize>,
+    col_rows: Vec<usize>,
 }
 
 impl RowIndex {
@@ -39,7 +42,11 @@ impl RowIndex {
                 next[ri[p]] += 1;
             }
         }
-        Self { start, col, pos }
+        Self { start, col, pos, col_start: cp.to_vec(), col_rows: ri.to_vec() }
+    }
+
+    fn rows_of(&self, j: usize) -> &[usize] {
+        &self.col_rows[self.col_start[j]..self.col_start[j + 1]]
     }
 
     fn row(&self, i: usize) -> core::ops::Range<usize> {
@@ -81,6 +88,57 @@ fn residual(act: &Activity, lo: f64, hi: f64) -> (f64, f64) {
     (rmin, rmax)
 }
 
+/// The rows propagation still has to visit: a FIFO ring holding each row at most
+/// once, sized at setup.
+#[derive(Debug, Clone)]
+pub(crate) struct RowQueue {
+    queued: Vec<bool>,
+    ring: Vec<usize>,
+    head: usize,
+    len: usize,
+}
+
+impl RowQueue {
+    pub(crate) fn new(m: usize) -> Self {
+        Self { queued: vec![false; m], ring: vec![0; m], head: 0, len: 0 }
+    }
+
+    fn clear(&mut self) {
+        while self.pop().is_some() {}
+        self.head = 0;
+    }
+
+    fn push(&mut self, i: usize) {
+        if !self.queued[i] {
+            self.queued[i] = true;
+            let cap = self.ring.len();
+            self.ring[(self.head + self.len) % cap] = i;
+            self.len += 1;
+        }
+    }
+
+    fn pop(&mut self) -> Option<usize> {
+        if self.len == 0 {
+            return None;
+        }
+        let i = self.ring[self.head];
+        self.head = (self.head + 1) % self.ring.len();
+        self.len -= 1;
+        self.queued[i] = false;
+        Some(i)
+    }
+}
+
+/// Where propagation starts.
+#[derive(Clone, Copy)]
+pub(crate) enum Seed<'a> {
+    /// Every row (a box nothing was propagated on yet).
+    All,
+    /// The rows of these columns: the box was propagated before, and only these
+    /// columns' bounds changed since.
+    Columns(&'a [usize]),
+}
+
 /// Outcome of propagation.
 pub(crate) enum Propagation {
     /// Number of integer bounds tightened.
@@ -89,10 +147,11 @@ pub(crate) enum Propagation {
     Infeasible,
 }
 
-/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u` until nothing changes (or `passes`
-/// rounds). Integer bounds are rounded inward. Continuous bounds are tightened with
-/// a small outward safety margin: they serve the big-M tightening and are never
-/// imposed on the QP.
+/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u` until nothing changes, visiting
+/// only rows that hold a column whose bound changed (starting from `seed`), and at
+/// most `passes`·m rows in all. Integer bounds are rounded inward. Continuous bounds
+/// are tightened with a small outward safety margin: they serve the big-M
+/// tightening and are never imposed on the QP.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn propagate(
     ri: &RowIndex,
@@ -104,15 +163,28 @@ pub(crate) fn propagate(
     is_int: &[bool],
     int_tol: f64,
     passes: usize,
+    queue: &mut RowQueue,
+    seed: Seed,
 ) -> Propagation {
     let m = l.len();
-    let mut tightened = 0usize;
-    for _ in 0..passes {
-        let mut changed = false;
-        for i in 0..m {
-            if l[i] == f64::NEG_INFINITY && u[i] == f64::INFINITY {
-                continue;
+    let free = |i: usize| l[i] == f64::NEG_INFINITY && u[i] == f64::INFINITY;
+    queue.clear();
+    match seed {
+        Seed::All => (0..m).filter(|&i| !free(i)).for_each(|i| queue.push(i)),
+        Seed::Columns(cols) => {
+            for &j in cols {
+                ri.rows_of(j).iter().filter(|&&i| !free(i)).for_each(|&i| queue.push(i));
             }
+        }
+    }
+    let mut tightened = 0usize;
+    let mut budget = passes * m;
+    while let Some(i) = queue.pop() {
+        if budget == 0 {
+            break;
+        }
+        budget -= 1;
+        {
             // Recomputed only after a change: the box changes as we go.
             let mut act = activity(ri, vals, i, lb, ub);
             for t in ri.row(i) {
@@ -135,23 +207,19 @@ pub(crate) fn propagate(
                     if c_lo > lb[j] {
                         lb[j] = c_lo;
                         tightened += 1;
-                        changed = true;
                     }
                     if c_hi < ub[j] {
                         ub[j] = c_hi;
                         tightened += 1;
-                        changed = true;
                     }
                 } else {
                     // Only changes that matter, with a margin against round-off.
                     let margin = |v: f64| 1e-9 * v.abs().max(1.0);
                     if new_lo.is_finite() && new_lo - margin(new_lo) > lb[j] + 1e-7 * lb[j].abs().max(1.0) {
                         lb[j] = new_lo - margin(new_lo);
-                        changed = true;
                     }
                     if new_hi.is_finite() && new_hi + margin(new_hi) < ub[j] - 1e-7 * ub[j].abs().max(1.0) {
                         ub[j] = new_hi + margin(new_hi);
-                        changed = true;
                     }
                 }
                 if lb[j] > ub[j] {
@@ -166,11 +234,9 @@ pub(crate) fn propagate(
                 }
                 if lb[j] != old_lo || ub[j] != old_hi {
                     act = activity(ri, vals, i, lb, ub);
+                    ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
                 }
             }
-        }
-        if !changed {
-            break;
         }
     }
     Propagation::Tightened(tightened)
@@ -227,11 +293,12 @@ pub(crate) struct ProbeScratch {
     ub0: Vec<f64>,
     lb1: Vec<f64>,
     ub1: Vec<f64>,
+    queue: RowQueue,
 }
 
 impl ProbeScratch {
-    pub(crate) fn new(n: usize) -> Self {
-        Self { lb0: vec![0.0; n], ub0: vec![0.0; n], lb1: vec![0.0; n], ub1: vec![0.0; n] }
+    pub(crate) fn new(n: usize, m: usize) -> Self {
+        Self { lb0: vec![0.0; n], ub0: vec![0.0; n], lb1: vec![0.0; n], ub1: vec![0.0; n], queue: RowQueue::new(m) }
     }
 }
 
@@ -283,11 +350,12 @@ pub(crate) fn probe_binaries(
         s.lb0.copy_from_slice(lb);
         s.ub0.copy_from_slice(ub);
         s.ub0[j] = 0.0;
-        let dead0 = matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes), Propagation::Infeasible);
+        let seed = Seed::Columns(core::slice::from_ref(&j));
+        let dead0 = matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
         s.lb1.copy_from_slice(lb);
         s.ub1.copy_from_slice(ub);
         s.lb1[j] = 1.0;
-        let dead1 = matches!(propagate(ri, vals, l, u, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes), Propagation::Infeasible);
+        let dead1 = matches!(propagate(ri, vals, l, u, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
         match (dead0, dead1) {
             (true, true) => {
                 out.infeasible = true;
@@ -393,7 +461,8 @@ pub(crate) fn probe_covers(
             s.ub0.copy_from_slice(ub);
             // The good value lowers the row.
             if a > 0.0 { s.ub0[j] = 0.0 } else { s.lb0[j] = 1.0 }
-            if matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes), Propagation::Infeasible) {
+            let seed = Seed::Columns(core::slice::from_ref(&j));
+            if matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible) {
                 continue;
             }
             any = true;
@@ -472,7 +541,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, -10.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![1.0, 0.0], vec![5.0, 1.0]);
-        let r = propagate(&ri, a.val(), &[f64::NEG_INFINITY], &[0.0], &mut lb, &mut ub, &[false, true], 1e-6, 5);
+        let r = propagate(&ri, a.val(), &[f64::NEG_INFINITY], &[0.0], &mut lb, &mut ub, &[false, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Tightened(1)));
         assert_eq!((lb[1], ub[1]), (1.0, 1.0));
     }
@@ -483,7 +552,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![0.0, 0.0], vec![1.0, 1.0]);
-        let r = propagate(&ri, a.val(), &[3.0], &[f64::INFINITY], &mut lb, &mut ub, &[true, true], 1e-6, 5);
+        let r = propagate(&ri, a.val(), &[3.0], &[f64::INFINITY], &mut lb, &mut ub, &[true, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Infeasible));
     }
 
@@ -502,7 +571,7 @@ mod tests {
         let ri = RowIndex::new(&a);
         let mut vals = a.val().to_vec();
         let is_int = [false, true, true];
-        let mut s = ProbeScratch::new(3);
+        let mut s = ProbeScratch::new(3, l.len());
         let r = probe_binaries(&a, &ri, &mut vals, &mut l, &mut u, &mut lb, &mut ub, &is_int, &[1, 2], 1e-6, 4, &mut s);
         assert!(!r.infeasible && r.fixed == 0);
         // y = 1 forces w = 0, so z ≥ 5 and row 0 needs no big-M at all: z ≥ 3.
@@ -526,7 +595,7 @@ mod tests {
     fn cover_probing_bounds_by_the_union_of_the_cases() {
         let (a, l, u, mut lb, mut ub) = two_regions();
         let ri = RowIndex::new(&a);
-        let mut s = ProbeScratch::new(3);
+        let mut s = ProbeScratch::new(3, l.len());
         let r = probe_covers(&ri, a.val(), &l, &u, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s);
         assert_eq!(r, Some(1));
         // y + w ≤ 1: y = 0 (z ≥ 3) or w = 0 (z ≥ 5).

@@ -1,7 +1,7 @@
 //! The relaxation: presolve on the original data, the reduced and regularised QP it
 //! becomes, node propagation, and node QP solves with the cutoff.
 
-use super::presolve::{self, Propagation};
+use super::presolve::{self, Propagation, Seed};
 use super::reduce::Elimination;
 use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
 use crate::clock::Clock;
@@ -45,6 +45,8 @@ impl MiqpSolver {
             &self.is_int,
             tol,
             PROPAGATION_PASSES,
+            &mut self.queue,
+            Seed::All,
         );
         match r {
             Propagation::Infeasible => return false,
@@ -280,9 +282,14 @@ impl MiqpSolver {
     fn propagate_from_node(&mut self, passes: usize) -> Propagation {
         self.prop_lb.copy_from_slice(&self.root_prop_lb);
         self.prop_ub.copy_from_slice(&self.root_prop_ub);
+        self.seed_cols.clear();
         for (k, &j) in self.ints.iter().enumerate() {
-            self.prop_lb[j] = self.node_lb[self.qcol[k]];
-            self.prop_ub[j] = self.node_ub[self.qcol[k]];
+            let (lo, hi) = (self.node_lb[self.qcol[k]], self.node_ub[self.qcol[k]]);
+            if lo != self.prop_lb[j] || hi != self.prop_ub[j] {
+                self.prop_lb[j] = lo;
+                self.prop_ub[j] = hi;
+                self.seed_cols.push(j);
+            }
         }
         presolve::propagate(
             &self.rows,
@@ -294,6 +301,8 @@ impl MiqpSolver {
             &self.is_int,
             self.settings.int_tol,
             passes,
+            &mut self.queue,
+            Seed::Columns(&self.seed_cols),
         )
     }
 
@@ -326,17 +335,19 @@ impl MiqpSolver {
             if attempt == 2 {
                 // The bound just computed is valid whatever the weight; the rest of
                 // the search goes back to the setting (which prunes better).
-                let shift = self.obj_shift;
+                let (shift, lift) = (self.obj_shift, self.regularisation_lift());
                 self.set_regularization(base_eps);
                 if status == Status::Optimal {
-                    let obj = objective + shift;
-                    return if obj >= level { NodeQp::Pruned } else { NodeQp::Solved(obj) };
+                    self.node_reg_obj = objective + shift;
+                    let bound = self.node_reg_obj + lift;
+                    return if bound >= level { NodeQp::Pruned } else { NodeQp::Solved(bound) };
                 }
             }
             match status {
                 Status::Optimal => {
-                    let obj = objective + self.obj_shift;
-                    return if obj >= level { NodeQp::Pruned } else { NodeQp::Solved(obj) };
+                    self.node_reg_obj = objective + self.obj_shift;
+                    let bound = self.node_reg_obj + self.regularisation_lift();
+                    return if bound >= level { NodeQp::Pruned } else { NodeQp::Solved(bound) };
                 }
                 Status::Cutoff => {
                     self.sol.stats.cutoffs += 1;
@@ -352,6 +363,33 @@ impl MiqpSolver {
             }
         }
         NodeQp::Failed
+    }
+
+    /// How far the true relaxation's optimum lies above the regularised one at the
+    /// QP's solution x*, by Lagrangian duality. With R(x) = Σ ε(x_j − lo)(x_j − hi),
+    /// x* minimises the regularised Lagrangian L + R, so the plain Lagrangian L has
+    /// gradient −∇R(x*) = −r there and, P being semidefinite, L(x) ≥ L(x*) − rᵀ(x − x*)
+    /// on the node's box. Every feasible point of the node therefore has
+    /// f(x) ≥ f(x*) − Σ max over [node lb, node ub] of r_j (x_j − x*_j): the
+    /// regularised objective f(x*) + R(x*) plus the lift −R(x*) − Σ max(…) ≥ 0.
+    /// A binary at ½ (where the term drives free ones) costs nothing, where R
+    /// charged it ε/4; at an integer value both terms vanish.
+    fn regularisation_lift(&self) -> f64 {
+        let x = &self.qp.solution().x;
+        let red = &self.elim.reduced;
+        let mut lift = 0.0;
+        for (k, &c) in self.qcol.iter().enumerate() {
+            let eps = self.reg[k];
+            if eps == 0.0 {
+                continue;
+            }
+            let (lo, hi, v) = (red.lb[c], red.ub[c], x[c]);
+            let r = eps * (2.0 * v - lo - hi);
+            let worst = if r > 0.0 { r * (self.node_ub[c] - v) } else { r * (self.node_lb[c] - v) };
+            // −R(x*) ≥ 0 inside [lo, hi]; `worst` ≥ 0 inside the node's box.
+            lift += -eps * (v - lo) * (v - hi) - worst.max(0.0);
+        }
+        lift.max(0.0)
     }
 
     /// Load regularisation weight `eps` (relative weights up to 1e-3 of P's largest

@@ -63,11 +63,7 @@ impl Gram {
         // Forward solve L y = g, then l = D⁻¹ y.
         for i in 0..k {
             let row = &self.l[i * self.cap..i * self.cap + i];
-            let mut s = g[i];
-            for (lij, yj) in row.iter().zip(&self.tmp[..i]) {
-                s -= lij * yj;
-            }
-            self.tmp[i] = s;
+            self.tmp[i] = g[i] - dot4(row, &self.tmp[..i]);
         }
         let mut dn = gamma;
         for i in 0..k {
@@ -112,35 +108,34 @@ impl Gram {
     pub(crate) fn dependency(&self, alpha: &mut [f64]) {
         let k = self.k;
         alpha[..k].copy_from_slice(&self.tmp[..k]);
-        for i in (0..k).rev() {
-            let mut s = alpha[i];
-            for j in i + 1..k {
-                s -= self.l[j * self.cap + i] * alpha[j];
-            }
-            alpha[i] = s;
-        }
+        self.back_substitute(alpha, k);
     }
 
     /// Solve G x = b in place (b has length k).
     pub(crate) fn solve(&self, b: &mut [f64]) {
         let k = self.k;
-        for i in 0..k {
+        for i in 1..k {
             let row = &self.l[i * self.cap..i * self.cap + i];
-            let mut s = b[i];
-            for (lij, bj) in row.iter().zip(&b[..i]) {
-                s -= lij * bj;
-            }
-            b[i] = s;
+            b[i] -= dot4(row, &b[..i]);
         }
         for i in 0..k {
             b[i] /= self.d[i];
         }
-        for i in (0..k).rev() {
-            let mut s = b[i];
-            for j in i + 1..k {
-                s -= self.l[j * self.cap + i] * b[j];
+        self.back_substitute(b, k);
+    }
+
+    /// Lᵀ x = b in place. Row by row from the last, so each row of the row-major
+    /// factor is read contiguously (a column sweep of Lᵀ).
+    fn back_substitute(&self, b: &mut [f64], k: usize) {
+        for j in (1..k).rev() {
+            let bj = b[j];
+            if bj == 0.0 {
+                continue;
             }
-            b[i] = s;
+            let row = &self.l[j * self.cap..j * self.cap + j];
+            for (bi, lji) in b[..j].iter_mut().zip(row) {
+                *bi -= lji * bj;
+            }
         }
     }
 
@@ -186,6 +181,26 @@ impl Gram {
         }
         self.k = k - 1;
     }
+}
+
+/// Dot product with four partial sums (the compiler may not reorder one float sum,
+/// and four let it use SIMD lanes).
+#[inline]
+fn dot4(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (mut s0, mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0, 0.0);
+    let chunks = n / 4;
+    for c in 0..chunks {
+        let t = 4 * c;
+        s0 += a[t] * b[t];
+        s1 += a[t + 1] * b[t + 1];
+        s2 += a[t + 2] * b[t + 2];
+        s3 += a[t + 3] * b[t + 3];
+    }
+    for t in 4 * chunks..n {
+        s0 += a[t] * b[t];
+    }
+    (s0 + s1) + (s2 + s3)
 }
 
 #[cfg(test)]

@@ -28,14 +28,15 @@
 //! # Factorisations (measured choice)
 //!
 //! * `H = P̄ + εI` is factorised once with faer's dense Cholesky and inverted
-//!   explicitly. Bounds and sparse rows then cost O(n·nnz(row)) per product
-//!   `H⁻¹c`, and the primal iterate one dense O(n²) product.
+//!   explicitly ([`hinv`]): columns that P̄ couples to no other (branch and bound's
+//!   binaries and slacks) get a scalar inverse, the rest one dense block. Bounds
+//!   and sparse rows then cost at most O(n·nnz(row)) per product `H⁻¹c`, and the
+//!   primal iterate one dense product of the coupled block.
 //! * The working set keeps an LDLᵀ of its Gram matrix `C_W H⁻¹ C_Wᵀ`, updated by one row
 //!   on an add and by a rank-one update on a removal (see [`gram`]). Nothing is
 //!   refactorised during a solve; only a change of `P` or `A` values rebuilds `H⁻¹` and
 //!   the Gram factor of the current working set. Solves, warm starts and updates of
-//!   q and the bounds allocate nothing after [`QpSolver::new`]; a change of P or A
-//!   values refactorises and does.
+//!   the data (same pattern) allocate nothing after [`QpSolver::new`].
 //!
 //! Data are equilibrated (Ruiz) first; all residuals in [`Solution`] are measured on
 //! the original, unscaled data after the solve.
@@ -45,20 +46,20 @@
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 mod gram;
+mod hinv;
 mod scaling;
 mod sparse;
 
 use alloc::vec;
 use alloc::vec::Vec;
 
-use faer::linalg::solvers::DenseSolveCore;
-use faer::{Mat, Side};
 
 use crate::clock::Clock;
-use crate::problem::csc_matvec;
+use crate::problem::{check_symmetric, csc_matvec};
 use crate::solution::{ActiveBound, Solution, Status};
 use crate::{Error, QpProblem, Settings};
 use gram::{Append, Gram};
+use hinv::HessianInverse;
 use scaling::Scaling;
 use sparse::Csr;
 
@@ -121,8 +122,10 @@ pub struct QpSolver {
     eps: f64,
     /// Set once P was found too ill-conditioned to go without the proximal term.
     force_prox: bool,
-    /// (P̄ + εI)⁻¹, dense row-major.
-    hinv: Vec<f64>,
+    /// (P̄ + εI)⁻¹.
+    hinv: HessianInverse,
+    /// P values before an update, to restore if it is refused.
+    p_prev: Vec<f64>,
     /// Stop once the dual bound reaches this (scaled objective units, c0 removed).
     cutoff_scaled: f64,
     /// Bumped whenever H⁻¹ or the constraint data change: a [`WarmState`] taken
@@ -198,6 +201,10 @@ struct Workspace {
     changes: usize,
     /// Proximal rounds of the last solve.
     rounds: usize,
+    /// The working set while `rebuild_gram` re-adds it.
+    w_prev: Vec<usize>,
+    side_prev: Vec<Side2>,
+    mu_prev: Vec<f64>,
     /// Projected-CG vectors.
     cg_r: Vec<f64>,
     cg_g: Vec<f64>,
@@ -243,6 +250,9 @@ impl Workspace {
             have_x: false,
             changes: 0,
             rounds: 0,
+            w_prev: Vec::with_capacity(cap),
+            side_prev: Vec::with_capacity(cap),
+            mu_prev: Vec::with_capacity(cap),
             cg_r: vec![0.0; n],
             cg_g: vec![0.0; n],
             cg_d: vec![0.0; n],
@@ -309,6 +319,7 @@ impl QpSolver {
         let mut a = Csr::from_csc(&problem.a);
         let mut q = problem.q.clone();
         let scaling = Scaling::equilibrate(&mut p, &mut a, &mut q, settings.scaling_iters);
+        let hinv = HessianInverse::new(&p);
         let mut s = Self {
             settings,
             n,
@@ -322,7 +333,8 @@ impl QpSolver {
             hi: vec![0.0; m + n],
             eps: 0.0,
             force_prox: false,
-            hinv: vec![0.0; n * n],
+            hinv,
+            p_prev: vec![0.0; problem.p.val().len()],
             cutoff_scaled: f64::INFINITY,
             factor_gen: 0,
             ws: Workspace::new(n, m),
@@ -391,60 +403,27 @@ impl QpSolver {
 
     /// Build H = P̄ (+ εI when needed), check convexity, and invert it.
     fn factorize(&mut self) -> Result<(), Error> {
-        let n = self.n;
-        if n == 0 {
+        if self.n == 0 {
             return Ok(());
         }
-        let mut h = Mat::<f64>::zeros(n, n);
-        let mut maxdiag = 0.0f64;
-        for i in 0..n {
-            for (j, v) in self.p.row(i) {
-                h[(i, j)] = v;
-            }
-            maxdiag = maxdiag.max(h[(i, i)].abs());
-        }
+        let maxdiag = self.hinv.load(&self.p, 0.0);
         // Positive definite enough to skip the proximal loop? Judge by the smallest
         // Cholesky pivot relative to the largest diagonal.
-        let first = if self.force_prox { None } else { h.llt(Side::Lower).ok() };
-        let definite = first.as_ref().is_some_and(|llt| {
-            let l = llt.L();
-            let minpiv = (0..n).map(|i| l[(i, i)] * l[(i, i)]).fold(f64::INFINITY, f64::min);
-            minpiv > 1e-9 * maxdiag.max(1.0)
-        });
+        let definite = !self.force_prox && matches!(self.hinv.factor(), Ok(piv) if piv.value > 1e-9 * maxdiag.max(1.0));
         self.eps = if definite { 0.0 } else { self.settings.eps_prox };
-        let llt = match first {
-            // Definite: the first factor is the one we need.
-            Some(llt) if definite => llt,
-            _ => {
-                for i in 0..n {
-                    h[(i, i)] += self.eps;
+        if !definite {
+            self.hinv.load(&self.p, self.eps);
+            // A pivot ≤ 0 of P + εI means an eigenvalue of P at most −ε; a pivot that
+            // the regularisation alone keeps positive means negative curvature of P.
+            match self.hinv.factor() {
+                Err(column) => return Err(Error::NotConvex { column, curvature: -self.eps }),
+                Ok(piv) if piv.value < 0.5 * self.eps => {
+                    return Err(Error::NotConvex { column: piv.column, curvature: piv.value - self.eps });
                 }
-                match h.llt(Side::Lower) {
-                    Ok(llt) => llt,
-                    // A pivot ≤ 0 of P + εI means an eigenvalue of P at most −ε.
-                    Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
-                        return Err(Error::NotConvex { column: index, curvature: -self.eps });
-                    }
-                }
-            }
-        };
-        // Check what the factorisation says about P itself: a pivot that the
-        // regularisation alone keeps positive means negative curvature of P.
-        let l = llt.L();
-        for i in 0..n {
-            let piv = l[(i, i)] * l[(i, i)];
-            if self.eps > 0.0 && piv < 0.5 * self.eps {
-                return Err(Error::NotConvex { column: i, curvature: piv - self.eps });
+                Ok(_) => {}
             }
         }
-        let inv = llt.inverse();
-        let mut inv_max = 0.0f64;
-        for i in 0..n {
-            for j in 0..n {
-                self.hinv[i * n + j] = inv[(i, j)];
-                inv_max = inv_max.max(inv[(i, j)].abs());
-            }
-        }
+        let inv_max = self.hinv.invert();
         // Cholesky pivots can miss a singular P: judge by the condition estimate
         // ‖H‖·‖H⁻¹‖ too, and redo with the proximal term if it is not small.
         if self.eps == 0.0 && maxdiag * inv_max > 1e10 {
@@ -474,18 +453,14 @@ impl QpSolver {
     }
 
     /// out = H⁻¹ c_i, using the sparsity of c_i.
-    fn hinv_c(hinv: &[f64], a: &Csr, m: usize, n: usize, i: usize, out: &mut [f64]) {
+    fn hinv_c(hinv: &HessianInverse, a: &Csr, m: usize, i: usize, out: &mut [f64]) {
         if i >= m {
-            let j = i - m;
-            out.copy_from_slice(&hinv[j * n..(j + 1) * n]);
+            hinv.col_into(i - m, out);
             return;
         }
         out.iter_mut().for_each(|v| *v = 0.0);
         for (j, v) in a.row(i) {
-            let row = &hinv[j * n..(j + 1) * n];
-            for (o, h) in out.iter_mut().zip(row) {
-                *o += v * h;
-            }
+            hinv.col_axpy(j, v, out);
         }
     }
 
@@ -659,8 +634,8 @@ impl QpSolver {
     /// Add constraint i to the working set's factor if independent; returns whether it
     /// was added. Used outside the iterations (warm starts, refactorisation).
     fn push_constraint(&mut self, i: usize, side: Side2, mu: f64) -> bool {
-        let (n, m) = (self.n, self.m);
-        Self::hinv_c(&self.hinv, &self.a, m, n, i, &mut self.ws.hc);
+        let m = self.m;
+        Self::hinv_c(&self.hinv, &self.a, m, i, &mut self.ws.hc);
         let k = self.ws.w.len();
         for t in 0..k {
             self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
@@ -755,16 +730,19 @@ impl QpSolver {
     /// Refactorises H and the working set's Gram factor; keeps the scaling.
     pub fn update_p_values(&mut self, values: &[f64]) -> Result<(), Error> {
         check_vec("P values", values, self.orig.p.val().len())?;
-        let mut probe = self.orig.clone();
-        probe.p.val_mut().copy_from_slice(values);
-        probe.validate()?;
-        let old = core::mem::replace(&mut self.orig, probe);
+        // The old values stay in `p_prev` until the new ones are accepted.
+        self.p_prev.copy_from_slice(self.orig.p.val());
+        self.orig.p.val_mut().copy_from_slice(values);
+        if let Err(e) = check_symmetric(&self.orig.p) {
+            self.orig.p.val_mut().copy_from_slice(&self.p_prev);
+            return Err(e);
+        }
         // Definiteness is judged afresh: the old P may have needed the proximal term.
         let old_force = core::mem::replace(&mut self.force_prox, false);
         self.load_scaled_p();
         if let Err(e) = self.refactorize() {
             // Refused (e.g. not convex): put the previous data and factorisation back.
-            self.orig = old;
+            self.orig.p.val_mut().copy_from_slice(&self.p_prev);
             self.force_prox = old_force;
             self.load_scaled_p();
             self.refactorize()?;
@@ -775,8 +753,7 @@ impl QpSolver {
 
     fn load_scaled_p(&mut self) {
         self.p.gather_values(self.orig.p.val());
-        let d = self.scaling.d.clone();
-        self.p.scale(&d, &d);
+        self.p.scale(&self.scaling.d, &self.scaling.d);
         self.p.scale_all(self.scaling.c);
     }
 
@@ -805,10 +782,13 @@ impl QpSolver {
     /// Refactor the working set's Gram matrix from scratch (after a data change).
     fn rebuild_gram(&mut self) {
         self.factor_gen += 1;
-        let members: Vec<(usize, Side2, f64)> =
-            (0..self.ws.w.len()).map(|t| (self.ws.w[t], self.ws.side[t], self.ws.mu[t])).collect();
-        self.ws.clear_working_set();
-        for (i, side, mu) in members {
+        let ws = &mut self.ws;
+        ws.w_prev.clone_from(&ws.w);
+        ws.side_prev.clone_from(&ws.side);
+        ws.mu_prev.clone_from(&ws.mu);
+        ws.clear_working_set();
+        for t in 0..self.ws.w_prev.len() {
+            let (i, side, mu) = (self.ws.w_prev[t], self.ws.side_prev[t], self.ws.mu_prev[t]);
             self.push_constraint(i, side, mu);
         }
     }
@@ -848,7 +828,7 @@ impl QpSolver {
             for j in 0..n {
                 self.ws.f[j] = self.q[j] - self.eps * self.ws.xk[j];
             }
-            dense_matvec(&self.hinv, &self.ws.f, &mut self.ws.w0);
+            self.hinv.apply(&self.ws.f, &mut self.ws.w0);
             for t in 0..self.ws.w.len() {
                 let i = self.ws.w[t];
                 self.ws.bhat[t] = self.bound(i, self.ws.side[t]) + self.c_dot(i, &self.ws.w0);
@@ -1099,7 +1079,7 @@ impl QpSolver {
         for t in 0..self.ws.w.len() {
             Self::c_axpy(&self.a, m, self.ws.w[t], self.ws.mu[t], &mut self.ws.s);
         }
-        dense_matvec(&self.hinv, &self.ws.s, &mut self.ws.x);
+        self.hinv.apply(&self.ws.s, &mut self.ws.x);
         self.ws.x.iter_mut().for_each(|v| *v = -*v);
     }
 
@@ -1111,7 +1091,7 @@ impl QpSolver {
     fn add_violated(&mut self, j: usize, side: Side2, bland: bool) -> Added {
         let (n, m) = (self.n, self.m);
         let st = self.settings;
-        Self::hinv_c(&self.hinv, &self.a, m, n, j, &mut self.ws.hc);
+        Self::hinv_c(&self.hinv, &self.a, m, j, &mut self.ws.hc);
         let k0 = self.ws.w.len();
         for t in 0..k0 {
             self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
@@ -1205,7 +1185,7 @@ impl QpSolver {
     /// v = G⁻¹ C_W H⁻¹ r. Leaves v in `cg_v`.
     fn project(&mut self) {
         let m = self.m;
-        dense_matvec(&self.hinv, &self.ws.cg_r, &mut self.ws.tmp_n);
+        self.hinv.apply(&self.ws.cg_r, &mut self.ws.tmp_n);
         let k = self.ws.w.len();
         for t in 0..k {
             self.ws.cg_v[t] = self.c_dot(self.ws.w[t], &self.ws.tmp_n);
@@ -1215,7 +1195,7 @@ impl QpSolver {
         for t in 0..k {
             Self::c_axpy(&self.a, m, self.ws.w[t], -self.ws.cg_v[t], &mut self.ws.tmp_n);
         }
-        dense_matvec(&self.hinv, &self.ws.tmp_n, &mut self.ws.cg_g);
+        self.hinv.apply(&self.ws.tmp_n, &mut self.ws.cg_g);
     }
 
     /// Solve `min ½xᵀP̄x + q̄ᵀx  s.t.  C_W x = b_W` exactly (no proximal term) from the
@@ -1556,26 +1536,3 @@ fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {
     }
 }
 
-/// y = H x for dense row-major square H.
-fn dense_matvec(h: &[f64], x: &[f64], y: &mut [f64]) {
-    let n = x.len();
-    for (i, yi) in y.iter_mut().enumerate() {
-        let row = &h[i * n..(i + 1) * n];
-        let mut s0 = 0.0;
-        let mut s1 = 0.0;
-        let mut s2 = 0.0;
-        let mut s3 = 0.0;
-        let chunks = n / 4;
-        for c in 0..chunks {
-            let b = 4 * c;
-            s0 += row[b] * x[b];
-            s1 += row[b + 1] * x[b + 1];
-            s2 += row[b + 2] * x[b + 2];
-            s3 += row[b + 3] * x[b + 3];
-        }
-        for b in 4 * chunks..n {
-            s0 += row[b] * x[b];
-        }
-        *yi = (s0 + s1) + (s2 + s3);
-    }
-}

@@ -1,0 +1,340 @@
+//! `H⁻¹ = (P̄ + σI)⁻¹`, stored by P̄'s structure: a column that P̄ couples to no
+//! other (only a diagonal entry, or none) has a scalar inverse; the coupled columns
+//! share one dense block. Branch and bound's relaxations are mostly such columns
+//! (the planner's binaries and slacks): on Example 1, 40 of the 164 reduced columns
+//! are coupled, so `H⁻¹x` costs 40² + 124 multiply-adds instead of 164².
+//!
+//! The structure is read once from P̄'s pattern; factorising and inverting reuse
+//! buffers sized then, so a change of P values allocates nothing.
+
+use alloc::vec;
+use alloc::vec::Vec;
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
+use faer::linalg::cholesky::llt::inverse::{inverse, inverse_scratch};
+use faer::{Mat, Par};
+
+use super::sparse::Csr;
+
+const NONE: usize = usize::MAX;
+
+/// The smallest Cholesky pivot (`L_ii²`) and its column.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Pivot {
+    pub(crate) value: f64,
+    pub(crate) column: usize,
+}
+
+pub(crate) struct HessianInverse {
+    n: usize,
+    /// Coupled columns, ascending.
+    block: Vec<usize>,
+    /// Position of each column in `block` (NONE: uncoupled).
+    pos: Vec<usize>,
+    /// H_jj of uncoupled columns after `load`, H⁻¹_jj after `invert` (0: coupled).
+    diag: Vec<f64>,
+    /// The coupled block: H after `load`, its Cholesky factor after `factor`.
+    factor: Mat<f64>,
+    /// The coupled block of H⁻¹ as faer writes it (lower triangle).
+    inv: Mat<f64>,
+    /// The coupled block of H⁻¹, row-major (symmetric).
+    dense: Vec<f64>,
+    stack: MemBuffer,
+    /// Gather / scatter of the coupled entries in `apply`.
+    gx: Vec<f64>,
+    gy: Vec<f64>,
+}
+
+impl core::fmt::Debug for HessianInverse {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("HessianInverse").field("n", &self.n).field("coupled", &self.block.len()).finish_non_exhaustive()
+    }
+}
+
+impl Clone for HessianInverse {
+    fn clone(&self) -> Self {
+        Self {
+            n: self.n,
+            block: self.block.clone(),
+            pos: self.pos.clone(),
+            diag: self.diag.clone(),
+            factor: self.factor.clone(),
+            inv: self.inv.clone(),
+            dense: self.dense.clone(),
+            stack: MemBuffer::new(Self::scratch(self.block.len())),
+            gx: self.gx.clone(),
+            gy: self.gy.clone(),
+        }
+    }
+}
+
+impl HessianInverse {
+    /// Read the coupling structure from P̄'s pattern (an entry off the diagonal
+    /// couples both columns, whatever its value) and size every buffer.
+    pub(crate) fn new(p: &Csr) -> Self {
+        let n = p.nrows();
+        let mut coupled = vec![false; n];
+        for i in 0..n {
+            for (j, _) in p.row(i) {
+                if j != i {
+                    coupled[i] = true;
+                    coupled[j] = true;
+                }
+            }
+        }
+        let block: Vec<usize> = (0..n).filter(|&j| coupled[j]).collect();
+        let mut pos = vec![NONE; n];
+        for (t, &j) in block.iter().enumerate() {
+            pos[j] = t;
+        }
+        let nb = block.len();
+        Self {
+            n,
+            block,
+            pos,
+            diag: vec![0.0; n],
+            factor: Mat::zeros(nb, nb),
+            inv: Mat::zeros(nb, nb),
+            dense: vec![0.0; nb * nb],
+            stack: MemBuffer::new(Self::scratch(nb)),
+            gx: vec![0.0; nb],
+            gy: vec![0.0; nb],
+        }
+    }
+
+    fn scratch(nb: usize) -> StackReq {
+        cholesky_in_place_scratch::<f64>(nb, Par::Seq, Default::default()).or(inverse_scratch::<f64>(nb, Par::Seq))
+    }
+
+    /// Load H = P̄ + σI (the lower triangle of the block suffices). Returns H's
+    /// largest diagonal magnitude.
+    pub(crate) fn load(&mut self, p: &Csr, sigma: f64) -> f64 {
+        let nb = self.block.len();
+        for c in 0..nb {
+            for r in 0..nb {
+                self.factor[(r, c)] = 0.0;
+            }
+        }
+        self.diag.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..self.n {
+            let pi = self.pos[i];
+            for (j, v) in p.row(i) {
+                if pi == NONE {
+                    self.diag[i] += v;
+                } else if self.pos[j] <= pi {
+                    self.factor[(pi, self.pos[j])] += v;
+                }
+            }
+        }
+        let mut maxdiag = 0.0f64;
+        for j in 0..self.n {
+            let d = match self.pos[j] {
+                NONE => {
+                    self.diag[j] += sigma;
+                    self.diag[j]
+                }
+                t => {
+                    self.factor[(t, t)] += sigma;
+                    self.factor[(t, t)]
+                }
+            };
+            maxdiag = maxdiag.max(d.abs());
+        }
+        maxdiag
+    }
+
+    /// Cholesky factor of the loaded H. Err(column) on a pivot ≤ 0.
+    pub(crate) fn factor(&mut self) -> Result<Pivot, usize> {
+        let mut min = Pivot { value: f64::INFINITY, column: NONE };
+        for j in 0..self.n {
+            if self.pos[j] == NONE {
+                let d = self.diag[j];
+                if !(d > 0.0) {
+                    return Err(j);
+                }
+                if d < min.value {
+                    min = Pivot { value: d, column: j };
+                }
+            }
+        }
+        let nb = self.block.len();
+        if nb > 0 {
+            let stack = MemStack::new(&mut self.stack);
+            let r = cholesky_in_place(self.factor.as_mut(), LltRegularization::default(), Par::Seq, stack, Default::default());
+            if let Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) = r {
+                return Err(self.block[index]);
+            }
+            for t in 0..nb {
+                let piv = self.factor[(t, t)] * self.factor[(t, t)];
+                if piv < min.value {
+                    min = Pivot { value: piv, column: self.block[t] };
+                }
+            }
+        }
+        Ok(min)
+    }
+
+    /// Replace the factor by the inverse. Returns H⁻¹'s largest entry magnitude.
+    pub(crate) fn invert(&mut self) -> f64 {
+        let mut max = 0.0f64;
+        for j in 0..self.n {
+            if self.pos[j] == NONE {
+                self.diag[j] = 1.0 / self.diag[j];
+                max = max.max(self.diag[j].abs());
+            }
+        }
+        let nb = self.block.len();
+        if nb > 0 {
+            // faer writes the lower triangle; `dense` gets both.
+            let stack = MemStack::new(&mut self.stack);
+            inverse(self.inv.as_mut(), self.factor.as_ref(), Par::Seq, stack);
+            for r in 0..nb {
+                for c in 0..=r {
+                    let v = self.inv[(r, c)];
+                    self.dense[r * nb + c] = v;
+                    self.dense[c * nb + r] = v;
+                    max = max.max(v.abs());
+                }
+            }
+        }
+        max
+    }
+
+    /// y = H⁻¹x.
+    pub(crate) fn apply(&mut self, x: &[f64], y: &mut [f64]) {
+        let nb = self.block.len();
+        if nb == self.n {
+            dense_matvec(&self.dense, x, y);
+            return;
+        }
+        for (j, (yj, xj)) in y.iter_mut().zip(x).enumerate() {
+            *yj = self.diag[j] * xj;
+        }
+        if nb == 0 {
+            return;
+        }
+        for (g, &j) in self.gx.iter_mut().zip(&self.block) {
+            *g = x[j];
+        }
+        dense_matvec(&self.dense, &self.gx, &mut self.gy);
+        for (g, &j) in self.gy.iter().zip(&self.block) {
+            y[j] = *g;
+        }
+    }
+
+    /// out += α·H⁻¹e_j.
+    #[inline]
+    pub(crate) fn col_axpy(&self, j: usize, alpha: f64, out: &mut [f64]) {
+        match self.pos[j] {
+            NONE => out[j] += alpha * self.diag[j],
+            t => {
+                let nb = self.block.len();
+                let row = &self.dense[t * nb..(t + 1) * nb];
+                if nb == self.n {
+                    for (o, h) in out.iter_mut().zip(row) {
+                        *o += alpha * h;
+                    }
+                } else {
+                    for (h, &c) in row.iter().zip(&self.block) {
+                        out[c] += alpha * h;
+                    }
+                }
+            }
+        }
+    }
+
+    /// out = H⁻¹e_j.
+    pub(crate) fn col_into(&self, j: usize, out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        self.col_axpy(j, 1.0, out);
+    }
+}
+
+/// y = H x for dense row-major square H.
+pub(crate) fn dense_matvec(h: &[f64], x: &[f64], y: &mut [f64]) {
+    let n = x.len();
+    for (i, yi) in y.iter_mut().enumerate() {
+        let row = &h[i * n..(i + 1) * n];
+        let mut s0 = 0.0;
+        let mut s1 = 0.0;
+        let mut s2 = 0.0;
+        let mut s3 = 0.0;
+        let chunks = n / 4;
+        for c in 0..chunks {
+            let b = 4 * c;
+            s0 += row[b] * x[b];
+            s1 += row[b + 1] * x[b + 1];
+            s2 += row[b + 2] * x[b + 2];
+            s3 += row[b + 3] * x[b + 3];
+        }
+        for b in 4 * chunks..n {
+            s0 += row[b] * x[b];
+        }
+        *yi = (s0 + s1) + (s2 + s3);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    fn csr(n: usize, entries: &[(usize, usize, f64)]) -> Csr {
+        let t: Vec<_> = entries.iter().map(|&(r, c, v)| Triplet::new(r, c, v)).collect();
+        Csr::from_csc(&SparseColMat::try_new_from_triplets(n, n, &t).unwrap())
+    }
+
+    #[test]
+    fn mixed_structure_inverts_like_the_dense_matrix() {
+        // Columns 0 and 2 coupled, 1 and 3 diagonal only, 4 without any entry.
+        let p = csr(5, &[(0, 0, 4.0), (0, 2, 1.0), (2, 0, 1.0), (2, 2, 3.0), (1, 1, 2.0), (3, 3, 5.0)]);
+        let mut h = HessianInverse::new(&p);
+        assert_eq!(h.block, vec![0, 2]);
+        let sigma = 0.5;
+        h.load(&p, sigma);
+        let piv = h.factor().unwrap();
+        assert_eq!(piv.column, 4);
+        assert!((piv.value - sigma).abs() < 1e-15);
+        h.invert();
+        let dense = [
+            [4.5, 0.0, 1.0, 0.0, 0.0],
+            [0.0, 2.5, 0.0, 0.0, 0.0],
+            [1.0, 0.0, 3.5, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 5.5, 0.0],
+            [0.0, 0.0, 0.0, 0.0, 0.5],
+        ];
+        let x = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut y = [0.0; 5];
+        h.apply(&x, &mut y);
+        // H·(H⁻¹x) = x.
+        for i in 0..5 {
+            let hy: f64 = (0..5).map(|j| dense[i][j] * y[j]).sum();
+            assert!((hy - x[i]).abs() < 1e-12, "row {i}: {hy} vs {}", x[i]);
+        }
+        // Columns of H⁻¹ agree with apply on unit vectors.
+        for j in 0..5 {
+            let mut e = [0.0; 5];
+            e[j] = 1.0;
+            let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+            h.apply(&e, &mut a);
+            h.col_into(j, &mut b);
+            for i in 0..5 {
+                assert!((a[i] - b[i]).abs() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn a_non_positive_pivot_names_its_column() {
+        let p = csr(3, &[(0, 0, 1.0), (1, 1, -1.0), (2, 2, 1.0)]);
+        let mut h = HessianInverse::new(&p);
+        h.load(&p, 0.0);
+        assert_eq!(h.factor().unwrap_err(), 1);
+        // Coupled block that is indefinite.
+        let p = csr(2, &[(0, 0, 1.0), (0, 1, 2.0), (1, 0, 2.0), (1, 1, 1.0)]);
+        let mut h = HessianInverse::new(&p);
+        h.load(&p, 0.0);
+        assert_eq!(h.factor().unwrap_err(), 1);
+    }
+}
