@@ -137,6 +137,9 @@ pub struct MiqpSolver {
     /// from the root's propagated box (where it starts).
     queue: RowQueue,
     seed_cols: Vec<usize>,
+    /// `prop_lb`/`prop_ub` hold the current node's parent's propagated box (a dive
+    /// child): its propagation starts there instead of at the root's.
+    prop_from_parent: bool,
     /// Presolved rows and bounds.
     rel_a: Vec<f64>,
     rel_l: Vec<f64>,
@@ -229,6 +232,7 @@ impl MiqpSolver {
             probe: ProbeScratch::new(n, m),
             queue: RowQueue::new(m),
             seed_cols: Vec::with_capacity(n),
+            prop_from_parent: false,
             rel_a: problem.a.val().to_vec(),
             rel_l: problem.l.clone(),
             rel_u: problem.u.clone(),
@@ -465,6 +469,7 @@ impl MiqpSolver {
             self.qp.restore_warm_state(&self.warm_root);
         }
         self.pool.clear();
+        self.prop_from_parent = false;
         let mut current = Some(Current { depth: 0, bound: f64::NEG_INFINITY, branching: None });
         let mut root_done = false;
         // Count a node only once when strong branching makes it solve again.

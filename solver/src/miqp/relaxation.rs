@@ -214,6 +214,8 @@ impl MiqpSolver {
     /// False: the node is infeasible.
     pub(super) fn propagate_node(&mut self) -> bool {
         let r = self.propagate_from_node(NODE_PROPAGATION_PASSES);
+        // A dive child of this node starts from its box.
+        self.prop_from_parent = !matches!(r, Propagation::Infeasible);
         match r {
             Propagation::Infeasible => {
                 self.sol.stats.propagation_prunes += 1;
@@ -277,11 +279,15 @@ impl MiqpSolver {
     }
 
     /// Propagate over the presolved rows (valid for every feasible point, and
-    /// tighter than the original ones) from the root's propagated box with the
-    /// current node's integer bounds, into `prop_lb` / `prop_ub`.
+    /// tighter than the original ones) with the current node's integer bounds,
+    /// into `prop_lb` / `prop_ub`. A dive child starts from its parent's propagated
+    /// box (its own box lies inside it), any other node from the root's; only the
+    /// rows of the integers whose bounds differ from that start are visited first.
     fn propagate_from_node(&mut self, passes: usize) -> Propagation {
-        self.prop_lb.copy_from_slice(&self.root_prop_lb);
-        self.prop_ub.copy_from_slice(&self.root_prop_ub);
+        if !self.prop_from_parent {
+            self.prop_lb.copy_from_slice(&self.root_prop_lb);
+            self.prop_ub.copy_from_slice(&self.root_prop_ub);
+        }
         self.seed_cols.clear();
         for (k, &j) in self.ints.iter().enumerate() {
             let (lo, hi) = (self.node_lb[self.qcol[k]], self.node_ub[self.qcol[k]]);
@@ -423,6 +429,7 @@ impl MiqpSolver {
         loop {
             let deepest = self.pool.free_slots() < 2 * (ni + 2);
             let slot = self.pool.pop(deepest)?;
+            self.prop_from_parent = false;
             let meta = *self.pool.meta(slot);
             if meta.bound >= self.prune_level() {
                 continue;

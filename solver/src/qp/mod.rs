@@ -966,6 +966,7 @@ impl QpSolver {
             // Iterative refinement while x misses the working set: the residual
             // r = b_W − C_W x gives δμ = −G⁻¹r. With H = P + εI, H⁻¹ is large and
             // errors in μ are amplified in x; unrefined, dependent rows look violated.
+            let mut last = f64::INFINITY;
             for _ in 0..3 {
                 let mut rmax = 0.0f64;
                 for t in 0..k {
@@ -975,10 +976,14 @@ impl QpSolver {
                     self.ws.mu_star[t] = r;
                     rmax = rmax.max(r.abs() / self.ptol(i, b));
                 }
-                // Done when every residual is far below its primal tolerance.
-                if rmax <= 1e-3 {
+                // Done when every residual is far below its primal tolerance, or
+                // when a round no longer halves it: round-off sets the floor then
+                // (on Example 1's node QPs the rounds stalled at 1e-2 of the
+                // tolerance, and the third one was always wasted).
+                if rmax <= 1e-3 || rmax > 0.5 * last {
                     break;
                 }
+                last = rmax;
                 self.ws.gram.solve(&mut self.ws.mu_star[..k]);
                 for t in 0..k {
                     self.ws.mu[t] -= self.ws.mu_star[t];
