@@ -254,24 +254,8 @@ impl HessianInverse {
 /// y = H x for dense row-major square H.
 pub(crate) fn dense_matvec(h: &[f64], x: &[f64], y: &mut [f64]) {
     let n = x.len();
-    for (i, yi) in y.iter_mut().enumerate() {
-        let row = &h[i * n..(i + 1) * n];
-        let mut s0 = 0.0;
-        let mut s1 = 0.0;
-        let mut s2 = 0.0;
-        let mut s3 = 0.0;
-        let chunks = n / 4;
-        for c in 0..chunks {
-            let b = 4 * c;
-            s0 += row[b] * x[b];
-            s1 += row[b + 1] * x[b + 1];
-            s2 += row[b + 2] * x[b + 2];
-            s3 += row[b + 3] * x[b + 3];
-        }
-        for b in 4 * chunks..n {
-            s0 += row[b] * x[b];
-        }
-        *yi = (s0 + s1) + (s2 + s3);
+    for (yi, row) in y.iter_mut().zip(h.chunks_exact(n.max(1))) {
+        *yi = super::gram::dot4(row, x);
     }
 }
 
