@@ -6,6 +6,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use mpc::expm::{discretize, double_integrator};
+use mpc::planner::CHECK_TOL;
+use mpc::{regions_of, HeadState, Params, Planner};
 use solver::miqp::{MiqpSettings, MiqpSolver};
 use solver::qp::QpSolver;
 use solver::{QpProblem, Settings, VarKind};
@@ -91,5 +94,44 @@ fn branch_and_bound_allocates_nothing_after_setup() {
         });
         let nodes = s.solve().nodes;
         assert_eq!(count, 0, "seed {seed}: {count} allocations ({nodes} nodes)");
+    }
+}
+
+/// The planner in receding horizon, as `stepclimb plan --closed-loop` runs it: after
+/// the first samples (which may still size buffers) no `plan` call allocates, over
+/// every phase of the climb (observation, execution, descent).
+#[test]
+fn the_planner_allocates_nothing_per_sample() {
+    for params in [Params::experiment(), Params::example1()] {
+        let mut planner = Planner::new(params.clone()).unwrap();
+        let (ac, bc) = double_integrator();
+        let (ad, bd) = discretize(4, 2, &ac, &bc, params.delta);
+        let est = params.scenario.estimate;
+        let mut s = params.scenario.start;
+        let mut m = params.m_bar;
+        let mut per_sample = Vec::with_capacity(200);
+        for _ in 0..200 {
+            if mpc::sim::landed(&params, &s) {
+                break;
+            }
+            if regions_of(&params, &est, s.x, s.z, CHECK_TOL)[1] {
+                m = m.saturating_sub(1);
+            }
+            let mut u = [0.0; 2];
+            let count = allocations(|| {
+                let plan = planner.plan(s, m, est, f64::INFINITY).unwrap();
+                u = [plan.samples[0].ux, plan.samples[0].uz];
+            });
+            per_sample.push(count);
+            let x = [s.x, s.z, s.vx, s.vz];
+            let mut nx = [0.0; 4];
+            for (i, v) in nx.iter_mut().enumerate() {
+                *v = (0..4).map(|j| ad[i * 4 + j] * x[j]).sum::<f64>() + (0..2).map(|j| bd[i * 2 + j] * u[j]).sum::<f64>();
+            }
+            s = HeadState { x: nx[0], z: nx[1], vx: nx[2], vz: nx[3] };
+        }
+        assert!(mpc::sim::landed(&params, &s), "the closed loop did not land");
+        let late: usize = per_sample[2..].iter().sum();
+        assert_eq!(late, 0, "allocations per sample: {per_sample:?}");
     }
 }
