@@ -110,6 +110,10 @@ impl Elimination {
         let mut col_done = vec![false; n];
         let mut basic = Vec::new();
         let mut piv_k = Vec::new();
+        // Nonzero columns of the pivot row: the updates touch only those (the
+        // equality rows stay sparse; updating all n + r columns took most of a
+        // cold solve's setup on Example 1).
+        let mut nz = Vec::with_capacity(w);
         loop {
             // Full pivoting over continuous, unpivoted columns and unpivoted rows.
             let (mut bk, mut bj, mut bv) = (NONE, NONE, 0.0);
@@ -118,10 +122,11 @@ impl Elimination {
                     continue;
                 }
                 for j in 0..n {
-                    if col_done[j] || p.kinds[j] == VarKind::Integer {
+                    let a = e[k * w + j];
+                    if a == 0.0 || col_done[j] || p.kinds[j] == VarKind::Integer {
                         continue;
                     }
-                    let v = (e[k * w + j] / row_scale[k]).abs();
+                    let v = (a / row_scale[k]).abs();
                     if v > bv {
                         (bk, bj, bv) = (k, j, v);
                     }
@@ -131,8 +136,12 @@ impl Elimination {
                 break;
             }
             let piv = e[bk * w + bj];
+            nz.clear();
             for c in 0..w {
-                e[bk * w + c] /= piv;
+                if e[bk * w + c] != 0.0 {
+                    e[bk * w + c] /= piv;
+                    nz.push(c);
+                }
             }
             for k in 0..r {
                 if k == bk {
@@ -140,7 +149,7 @@ impl Elimination {
                 }
                 let factor = e[k * w + bj];
                 if factor != 0.0 {
-                    for c in 0..w {
+                    for &c in &nz {
                         e[k * w + c] -= factor * e[bk * w + c];
                     }
                     e[k * w + bj] = 0.0;
