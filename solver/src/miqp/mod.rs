@@ -172,6 +172,9 @@ pub struct MiqpSolver {
     reg_const: f64,
     /// Original objective = QP objective + this.
     obj_shift: f64,
+    /// Presolve's counters when its result belongs to the current A and bounds
+    /// (the data of `new`, or of the last solve): the next solve skips presolve.
+    presolved: Option<MiqpStats>,
     /// The last solved node QP's regularised objective, in original units (the
     /// node's bound is this plus the regularisation lift).
     node_reg_obj: f64,
@@ -255,6 +258,7 @@ impl MiqpSolver {
             reg_scale,
             reg_const: 0.0,
             obj_shift: 0.0,
+            presolved: None,
             node_reg_obj: 0.0,
             node_lb: Vec::new(),
             node_ub: Vec::new(),
@@ -295,7 +299,10 @@ impl MiqpSolver {
         // Presolve first so that the elimination, the QP's scaling and its
         // definiteness test see the data they will solve with. An infeasible
         // presolve keeps the data as given; `solve` reports it.
-        if !s.presolve() {
+        let presolved = s.presolve();
+        if presolved {
+            s.presolved = Some(s.sol.stats);
+        } else {
             s.rel_a.copy_from_slice(problem.a.val());
             s.rel_l.copy_from_slice(&problem.l);
             s.rel_u.copy_from_slice(&problem.u);
@@ -363,6 +370,7 @@ impl MiqpSolver {
         lb: Option<&[f64]>,
         ub: Option<&[f64]>,
     ) -> Result<(), Error> {
+        self.presolved = None;
         self.orig.replace_bounds(l, u, lb, ub)
     }
 
@@ -371,6 +379,7 @@ impl MiqpSolver {
     /// allocates; other rows change values only.
     pub fn update_a_values(&mut self, values: &[f64]) -> Result<(), Error> {
         check_vec("A values", values, self.orig.a.val().len())?;
+        self.presolved = None;
         self.orig.a.val_mut().copy_from_slice(values);
         Ok(())
     }
@@ -445,9 +454,17 @@ impl MiqpSolver {
 
     fn run(&mut self, clock: &dyn Clock, t0: f64) -> MiqpStatus {
         let deadline = t0 + self.settings.time_limit;
-        if !self.presolve() {
-            self.has_start = false;
-            return MiqpStatus::Infeasible;
+        match self.presolved {
+            // Presolve starts from the data each time: on unchanged A and bounds it
+            // would find the same (a cold solve presolved in `new` already).
+            Some(found) => self.sol.stats.copy_presolve_from(&found),
+            None => {
+                if !self.presolve() {
+                    self.has_start = false;
+                    return MiqpStatus::Infeasible;
+                }
+                self.presolved = Some(self.sol.stats);
+            }
         }
         if self.load_relaxation().is_err() {
             self.has_start = false;

@@ -95,6 +95,19 @@ pub struct MiqpStats {
     pub first_incumbent_s: f64,
 }
 
+impl MiqpStats {
+    /// Take presolve's counters from `other` (a solve that skips presolve on
+    /// unchanged data reports what it found).
+    pub(crate) fn copy_presolve_from(&mut self, other: &MiqpStats) {
+        self.fixed_by_presolve = other.fixed_by_presolve;
+        self.bounds_tightened = other.bounds_tightened;
+        self.big_m_tightened = other.big_m_tightened;
+        self.fixed_by_probing = other.fixed_by_probing;
+        self.covers_probed = other.covers_probed;
+        self.big_m_probed = other.big_m_probed;
+    }
+}
+
 /// A branch-and-bound result.
 #[derive(Debug, Clone)]
 pub struct MiqpSolution {
