@@ -22,7 +22,7 @@
 //!    adds that back by Lagrangian duality (`regularisation_lift`), so the bound is
 //!    the true relaxation's up to the binaries the rows hold away from ½. With
 //!    the plain regularised bound, five of the experiment's plans never closed
-//!    (one million nodes); with the lift they take 58–81 nodes.
+//!    (one million nodes); with the lift they take 3–88 nodes.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
 //!    relaxation, from strong-branching probes that come out integral, and from the

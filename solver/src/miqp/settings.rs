@@ -64,12 +64,13 @@ pub struct MiqpSettings {
     /// binaries becomes definite (no proximal rounds, and the dual bound is
     /// available). `0` switches it off (the node QPs then take the proximal path, and
     /// a degenerate infeasible leaf can stay undecided: the result then says
-    /// `NumericalError`). Each fractional binary costs the bound up to ε/4, so ε
-    /// should be as small as the node QPs' conditioning allows. Measured on cold
-    /// solves of the planner's closed-loop problems (Example 1, 33 samples): at
-    /// 3e-7 the worst took 137 nodes, against 8251 at 1e-6; but at 3e-7 node QPs
-    /// of the experiment's warm closed loop still fail to converge now and then
-    /// (one sample: 1.3 million QP iterations over 3975 nodes, 25 s), so the
+    /// `NumericalError`). The term pulls free binaries to ½ and charges each
+    /// fractional one up to ε/4; node bounds add that back by duality (up to ε/8
+    /// stays lost, for a binary at ¼ or ¾), so ε should be as small as the node QPs'
+    /// conditioning allows. Measured with that lift on the planner's closed loops
+    /// (warm, Example 1 and experiment): 1e-7 gave median / worst sample times of
+    /// 76 / 505 ms and 15.6 / 166 ms, against 70 / 401 ms and 12 / 69 ms at 1e-6;
+    /// cold solves were mixed (Example 1 4 % slower, experiment 17 % faster). The
     /// default stays `1e-6`.
     pub binary_regularization: f64,
 }
