@@ -96,10 +96,6 @@ pub fn run(a: &SolveArgs) -> Result<ExitCode, String> {
     }
     let (sol, time) = timed_solves(&model, settings, a.repeat)?;
     if a.json {
-        let mut x = Map::new();
-        for (name, v) in model.col_names.iter().zip(&sol.x) {
-            x.insert(name.clone(), json!(v));
-        }
         let out = json!({
             "file": a.file.display().to_string(),
             "status": sol.status.as_str(),
@@ -111,7 +107,7 @@ pub fn run(a: &SolveArgs) -> Result<ExitCode, String> {
             "comp_res": finite_or_null(sol.comp_res),
             "n": model.problem.n(),
             "m": model.problem.m(),
-            "x": Value::Object(x),
+            "x": named_values(&model, &sol.x),
         });
         println!("{out}");
     } else {
@@ -162,10 +158,6 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
     let (sol, time) = timed_miqp_solves(model, settings, a.repeat)?;
     let st = &sol.stats;
     if a.json {
-        let mut x = Map::new();
-        for (name, v) in model.col_names.iter().zip(&sol.x) {
-            x.insert(name.clone(), json!(v));
-        }
         let out = json!({
             "file": a.file.display().to_string(),
             "status": sol.status.as_str(),
@@ -201,7 +193,7 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
                 "reduced_cost_fixings": st.reduced_cost_fixings,
                 "first_incumbent_s": finite_or_null(st.first_incumbent_s),
             },
-            "x": Value::Object(x),
+            "x": named_values(model, &sol.x),
         });
         println!("{out}");
     } else {
@@ -215,6 +207,12 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
         println!("{st:?}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The solution as an object keyed by the MPS column names.
+fn named_values(model: &mps::MpsModel, x: &[f64]) -> Value {
+    let map: Map<String, Value> = model.col_names.iter().zip(x).map(|(name, v)| (name.clone(), json!(v))).collect();
+    Value::Object(map)
 }
 
 fn finite_or_null(v: f64) -> Value {
