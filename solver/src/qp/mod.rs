@@ -1425,9 +1425,13 @@ impl QpSolver {
                 comp = comp.max((z * slack).abs());
             }
         }
-        // Px + q + Aᵀy + z.
+        // Px + q + Aᵀy + z; the objective ½xᵀPx + qᵀx + c0 takes Px on the way.
         csc_matvec(&orig.p, &sol.x, &mut self.ws.tmp_n);
         let px_norm = self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut objective = orig.c0;
+        for j in 0..n {
+            objective += sol.x[j] * (0.5 * self.ws.tmp_n[j] + orig.q[j]);
+        }
         for j in 0..n {
             self.ws.tmp_n[j] += orig.q[j] + sol.z[j];
         }
@@ -1446,7 +1450,7 @@ impl QpSolver {
         sol.dual_res = self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         sol.prim_res = prim.max(0.0);
         sol.comp_res = comp;
-        sol.objective = orig.objective(&sol.x);
+        sol.objective = objective;
         // Never call a point optimal that the original data do not confirm.
         if sol.status == Status::Optimal {
             let ax_norm = self.ws.tmp_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
