@@ -184,58 +184,56 @@ pub(crate) fn propagate(
             break;
         }
         budget -= 1;
-        {
-            // Recomputed only after a change: the box changes as we go.
-            let mut act = activity(ri, vals, i, lb, ub);
-            for t in ri.row(i) {
-                let (a, j) = (vals[ri.pos[t]], ri.col[t]);
-                if a == 0.0 {
-                    continue;
+        // Recomputed only after a change: the box changes as we go.
+        let mut act = activity(ri, vals, i, lb, ub);
+        for t in ri.row(i) {
+            let (a, j) = (vals[ri.pos[t]], ri.col[t]);
+            if a == 0.0 {
+                continue;
+            }
+            let (old_lo, old_hi) = (lb[j], ub[j]);
+            let (lo, hi) = contribution(a, lb[j], ub[j]);
+            let (rmin, rmax) = residual(&act, lo, hi);
+            // l − rmax ≤ a x_j ≤ u − rmin.
+            let (top, bot) = (u[i] - rmin, l[i] - rmax);
+            let (new_lo, new_hi) = if a > 0.0 { (bot / a, top / a) } else { (top / a, bot / a) };
+            if new_lo.is_nan() || new_hi.is_nan() {
+                continue;
+            }
+            if is_int[j] {
+                let c_lo = libm::ceil(new_lo - int_tol);
+                let c_hi = libm::floor(new_hi + int_tol);
+                if c_lo > lb[j] {
+                    lb[j] = c_lo;
+                    tightened += 1;
                 }
-                let (old_lo, old_hi) = (lb[j], ub[j]);
-                let (lo, hi) = contribution(a, lb[j], ub[j]);
-                let (rmin, rmax) = residual(&act, lo, hi);
-                // l − rmax ≤ a x_j ≤ u − rmin.
-                let (top, bot) = (u[i] - rmin, l[i] - rmax);
-                let (new_lo, new_hi) = if a > 0.0 { (bot / a, top / a) } else { (top / a, bot / a) };
-                if new_lo.is_nan() || new_hi.is_nan() {
-                    continue;
+                if c_hi < ub[j] {
+                    ub[j] = c_hi;
+                    tightened += 1;
                 }
-                if is_int[j] {
-                    let c_lo = libm::ceil(new_lo - int_tol);
-                    let c_hi = libm::floor(new_hi + int_tol);
-                    if c_lo > lb[j] {
-                        lb[j] = c_lo;
-                        tightened += 1;
-                    }
-                    if c_hi < ub[j] {
-                        ub[j] = c_hi;
-                        tightened += 1;
-                    }
-                } else {
-                    // Only changes that matter, with a margin against round-off.
-                    let margin = |v: f64| 1e-9 * v.abs().max(1.0);
-                    if new_lo.is_finite() && new_lo - margin(new_lo) > lb[j] + 1e-7 * lb[j].abs().max(1.0) {
-                        lb[j] = new_lo - margin(new_lo);
-                    }
-                    if new_hi.is_finite() && new_hi + margin(new_hi) < ub[j] - 1e-7 * ub[j].abs().max(1.0) {
-                        ub[j] = new_hi + margin(new_hi);
-                    }
+            } else {
+                // Only changes that matter, with a margin against round-off.
+                let margin = |v: f64| 1e-9 * v.abs().max(1.0);
+                if new_lo.is_finite() && new_lo - margin(new_lo) > lb[j] + 1e-7 * lb[j].abs().max(1.0) {
+                    lb[j] = new_lo - margin(new_lo);
                 }
-                if lb[j] > ub[j] {
-                    // Continuous bounds that cross by round-off only are not a proof.
-                    let tol = if is_int[j] { 0.0 } else { 1e-7 * lb[j].abs().max(1.0) };
-                    if lb[j] > ub[j] + tol {
-                        return Propagation::Infeasible;
-                    }
-                    let mid = 0.5 * (lb[j] + ub[j]);
-                    lb[j] = mid;
-                    ub[j] = mid;
+                if new_hi.is_finite() && new_hi + margin(new_hi) < ub[j] - 1e-7 * ub[j].abs().max(1.0) {
+                    ub[j] = new_hi + margin(new_hi);
                 }
-                if lb[j] != old_lo || ub[j] != old_hi {
-                    act = activity(ri, vals, i, lb, ub);
-                    ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
+            }
+            if lb[j] > ub[j] {
+                // Continuous bounds that cross by round-off only are not a proof.
+                let tol = if is_int[j] { 0.0 } else { 1e-7 * lb[j].abs().max(1.0) };
+                if lb[j] > ub[j] + tol {
+                    return Propagation::Infeasible;
                 }
+                let mid = 0.5 * (lb[j] + ub[j]);
+                lb[j] = mid;
+                ub[j] = mid;
+            }
+            if lb[j] != old_lo || ub[j] != old_hi {
+                act = activity(ri, vals, i, lb, ub);
+                ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
             }
         }
     }
