@@ -259,16 +259,24 @@ impl Elimination {
     /// filled by `refresh`).
     fn build_pattern(&mut self, p: &QpProblem) -> Result<QpProblem, Error> {
         let (n, nr, nb) = (self.n, self.nr(), self.basic.len());
-        // Columns of T that row j touches: itself if kept, else G's nonzeros.
-        let t_cols = |j: usize, out: &mut Vec<usize>| {
-            out.clear();
+        // Columns of T that row j touches: itself if kept, else G's nonzeros
+        // (found once per row, not once per use).
+        let mut t_ptr = Vec::with_capacity(n + 1);
+        let mut t_idx = Vec::new();
+        t_ptr.push(0);
+        for j in 0..n {
             match self.red_of[j] {
                 NONE => {
                     let b = self.basic_pos[j];
-                    out.extend((0..nr).filter(|&c| self.g[b * nr + c] != 0.0));
+                    t_idx.extend((0..nr).filter(|&c| self.g[b * nr + c] != 0.0));
                 }
-                r => out.push(r),
+                r => t_idx.push(r),
             }
+            t_ptr.push(t_idx.len());
+        }
+        let t_cols = |j: usize, out: &mut Vec<usize>| {
+            out.clear();
+            out.extend_from_slice(&t_idx[t_ptr[j]..t_ptr[j + 1]]);
         };
         let mut cols = Vec::new();
         // P_r = Tᵀ P T: entry (c1, c2) can be nonzero when some P_ik links a row of
@@ -419,14 +427,24 @@ impl Elimination {
             red.q[cc] = s;
         }
         if p_changed {
-            // P_r = Tᵀ (P T), dense, then symmetrised into the pattern.
+            // P_r = Tᵀ (P T), dense, then symmetrised into the pattern. Row by row
+            // of G (contiguous, and G's zeros skipped): T's rows are e_c for the
+            // kept columns and −G_b for the basic ones.
             for c1 in 0..nr {
-                for c2 in 0..nr {
-                    let mut s = self.pt[self.orig_of[c1] * nr + c2];
-                    for b in 0..nb {
-                        s -= self.g[b * nr + c1] * self.pt[self.basic[b] * nr + c2];
+                let src = self.orig_of[c1] * nr;
+                self.pr[c1 * nr..(c1 + 1) * nr].copy_from_slice(&self.pt[src..src + nr]);
+            }
+            for b in 0..nb {
+                let src = self.basic[b] * nr;
+                for c1 in 0..nr {
+                    let gv = self.g[b * nr + c1];
+                    if gv == 0.0 {
+                        continue;
                     }
-                    self.pr[c1 * nr + c2] = s;
+                    let (row, pt_b) = (&mut self.pr[c1 * nr..(c1 + 1) * nr], &self.pt[src..src + nr]);
+                    for (r, v) in row.iter_mut().zip(pt_b) {
+                        *r -= gv * v;
+                    }
                 }
             }
             let vals = red.p.val_mut();
