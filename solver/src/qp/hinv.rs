@@ -1,8 +1,9 @@
 //! `H⁻¹ = (P̄ + σI)⁻¹`, stored by P̄'s structure: a column that P̄ couples to no
 //! other (only a diagonal entry, or none) has a scalar inverse; the coupled columns
 //! share one dense block. Branch and bound's relaxations are mostly such columns
-//! (the planner's binaries and slacks): on Example 1, 40 of the 164 reduced columns
-//! are coupled, so `H⁻¹x` costs 40² + 124 multiply-adds instead of 164².
+//! (the planner's binaries and slacks): on Example 1, 80 of the 140 reduced columns
+//! are coupled, so `H⁻¹x` costs 80² + 60 multiply-adds instead of 140² (the
+//! experiment: 40 of 71).
 //!
 //! The structure is read once from P̄'s pattern; factorising and inverting reuse
 //! buffers sized then, so a change of P values allocates nothing.
