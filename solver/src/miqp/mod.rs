@@ -188,6 +188,8 @@ pub struct MiqpSolver {
     warm_node: WarmState,
     warm_root: WarmState,
     have_root_warm: bool,
+    /// The QP's data changed since it was last equilibrated (A or P values).
+    rescale_due: bool,
     // ----- the search -----
     /// Integer bounds of a child, for the pool.
     child_lb: Vec<f64>,
@@ -268,6 +270,7 @@ impl MiqpSolver {
             x_probe: Vec::new(),
             ws_buf: Vec::new(),
             have_root_warm: false,
+            rescale_due: false,
             child_lb: vec![0.0; ni],
             child_ub: vec![0.0; ni],
             pool: NodePool::new(0, ni, 0),

@@ -133,20 +133,23 @@ impl MiqpSolver {
             self.qp.update_a_values(red.a.val())?;
             // The saved root Gram factor belongs to the old A.
             self.have_root_warm = false;
+            self.rescale_due = true;
         }
         let p_changed = self.regularise();
         if p_changed || changed.p {
             self.qp.update_p_values(&self.rel_p)?;
             self.have_root_warm = false;
+            self.rescale_due = true;
         }
         let red = &self.elim.reduced;
         self.qp.update_q(&self.rel_q)?;
         self.obj_shift = red.c0 + self.reg_const - self.qp.problem().c0;
         self.qp.update_bounds(Some(&red.l), Some(&red.u), Some(&red.lb), Some(&red.ub))?;
-        if !self.have_root_warm {
+        if self.rescale_due {
             // A or P changed (presolve cuts big-M values anew each solve): the QP's
             // scale from setup no longer fits the data.
             self.qp.rescale()?;
+            self.rescale_due = false;
         }
         Ok(())
     }
@@ -206,6 +209,8 @@ impl MiqpSolver {
         self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
         self.resize_qp_buffers(nq);
         self.have_root_warm = false;
+        // Equilibrated on this very data just now.
+        self.rescale_due = false;
         Ok(())
     }
 
@@ -416,6 +421,7 @@ impl MiqpSolver {
         }
         self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
         self.have_root_warm = false;
+        self.rescale_due = true;
         if raising {
             self.sol.stats.regularization_raised += 1;
         }
