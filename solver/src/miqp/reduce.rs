@@ -114,22 +114,34 @@ impl Elimination {
         // equality rows stay sparse; updating all n + r columns took most of a
         // cold solve's setup on Example 1).
         let mut nz = Vec::with_capacity(w);
-        loop {
-            // Full pivoting over continuous, unpivoted columns and unpivoted rows.
-            let (mut bk, mut bj, mut bv) = (NONE, NONE, 0.0);
-            for k in 0..r {
-                if row_done[k] || row_scale[k] == 0.0 {
+        // Full pivoting over continuous, unpivoted columns and unpivoted rows: the
+        // largest |e_kj| / scale_k, the first in row-major order on ties. Each row
+        // keeps its best candidate; a step searches again only the rows it changed
+        // and those whose candidate column it pivoted (same choice, O(r·n) less).
+        let row_best = |e: &[f64], k: usize, col_done: &[bool]| -> (f64, usize) {
+            let mut best = (0.0, NONE);
+            if row_scale[k] == 0.0 {
+                return best;
+            }
+            for j in 0..n {
+                let a = e[k * w + j];
+                if a == 0.0 || col_done[j] || p.kinds[j] == VarKind::Integer {
                     continue;
                 }
-                for j in 0..n {
-                    let a = e[k * w + j];
-                    if a == 0.0 || col_done[j] || p.kinds[j] == VarKind::Integer {
-                        continue;
-                    }
-                    let v = (a / row_scale[k]).abs();
-                    if v > bv {
-                        (bk, bj, bv) = (k, j, v);
-                    }
+                let v = (a / row_scale[k]).abs();
+                if v > best.0 {
+                    best = (v, j);
+                }
+            }
+            best
+        };
+        let mut cand: Vec<(f64, usize)> = (0..r).map(|k| row_best(&e, k, &col_done)).collect();
+        loop {
+            let (mut bk, mut bj, mut bv) = (NONE, NONE, 0.0);
+            for k in 0..r {
+                let (v, j) = cand[k];
+                if !row_done[k] && j != NONE && v > bv {
+                    (bk, bj, bv) = (k, j, v);
                 }
             }
             if bk == NONE || bv < PIVOT_TOL {
@@ -143,6 +155,8 @@ impl Elimination {
                     nz.push(c);
                 }
             }
+            row_done[bk] = true;
+            col_done[bj] = true;
             for k in 0..r {
                 if k == bk {
                     continue;
@@ -154,9 +168,10 @@ impl Elimination {
                     }
                     e[k * w + bj] = 0.0;
                 }
+                if !row_done[k] && (factor != 0.0 || cand[k].1 == bj) {
+                    cand[k] = row_best(&e, k, &col_done);
+                }
             }
-            row_done[bk] = true;
-            col_done[bj] = true;
             basic.push(bj);
             piv_k.push(bk);
         }
