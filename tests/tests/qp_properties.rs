@@ -54,6 +54,27 @@ fn known_degenerate_cycle() {
     );
 }
 
+/// A case a random local run found in stop 12 (the code at the start of that stop
+/// fails it the same way): P ≻ 0 (λ_min ≥ 0.1), the solver's point passes KKT at
+/// 1e-8 on the original data and has the planted objective to 1e-8, but x[9] is
+/// 6.6e-6 away from the planted x* (2.5e-6 relative to 1 + |x|), above
+/// `planted_definite`'s 1e-6. Why is not known yet; a nearly dependent active set
+/// (KKT residuals then do not pin x) is the first suspect, not checked. The test
+/// checks that the answer stays a certified near-optimum and fails once x matches
+/// (so this entry gets removed).
+#[test]
+fn known_loose_x_on_a_nearly_dependent_active_set() {
+    let pl = planted::feasible(6675447796486346874, 15, 13, 15);
+    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    let sol = s.solve().clone();
+    assert_eq!(sol.status, Status::Optimal);
+    assert!(sol.prim_res <= 1e-8 && sol.dual_res <= 1e-8 && sol.comp_res <= 1e-8, "KKT {:e} {:e} {:e}", sol.prim_res, sol.dual_res, sol.comp_res);
+    assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "objective {} vs {}", sol.objective, pl.objective);
+    let worst = (0..15).map(|j| (sol.x[j] - pl.x[j]).abs() / (1.0 + pl.x[j].abs())).fold(0.0f64, f64::max);
+    assert!(worst > 1e-6, "known_loose_x_on_a_nearly_dependent_active_set is solved now: remove this known failure");
+    println!("KNOWN FAILURE planted definite seed 6675447796486346874: x off the planted optimum by {worst:.1e} (relative) with KKT at 1e-8 and the right objective");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
