@@ -129,6 +129,16 @@ impl RowQueue {
     }
 }
 
+/// The rows propagation and cover probing read: the by-row pattern with the
+/// (presolved) CSC values and the row bounds `l ≤ Ax ≤ u`.
+#[derive(Clone, Copy)]
+pub(crate) struct Rows<'a> {
+    pub(crate) index: &'a RowIndex,
+    pub(crate) vals: &'a [f64],
+    pub(crate) l: &'a [f64],
+    pub(crate) u: &'a [f64],
+}
+
 /// Where propagation starts.
 #[derive(Clone, Copy)]
 pub(crate) enum Seed<'a> {
@@ -154,10 +164,7 @@ pub(crate) enum Propagation {
 /// tightening and are never imposed on the QP.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn propagate(
-    ri: &RowIndex,
-    vals: &[f64],
-    l: &[f64],
-    u: &[f64],
+    rows: Rows,
     lb: &mut [f64],
     ub: &mut [f64],
     is_int: &[bool],
@@ -166,6 +173,7 @@ pub(crate) fn propagate(
     queue: &mut RowQueue,
     seed: Seed,
 ) -> Propagation {
+    let Rows { index: ri, vals, l, u } = rows;
     let m = l.len();
     let free = |i: usize| l[i] == f64::NEG_INFINITY && u[i] == f64::INFINITY;
     queue.clear();
@@ -349,11 +357,11 @@ pub(crate) fn probe_binaries(
         s.ub0.copy_from_slice(ub);
         s.ub0[j] = 0.0;
         let seed = Seed::Columns(core::slice::from_ref(&j));
-        let dead0 = matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
+        let dead0 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
         s.lb1.copy_from_slice(lb);
         s.ub1.copy_from_slice(ub);
         s.lb1[j] = 1.0;
-        let dead1 = matches!(propagate(ri, vals, l, u, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
+        let dead1 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
         match (dead0, dead1) {
             (true, true) => {
                 out.infeasible = true;
@@ -407,10 +415,7 @@ pub(crate) fn probe_binaries(
 /// or None when the union is empty (infeasible).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn probe_covers(
-    ri: &RowIndex,
-    vals: &[f64],
-    l: &[f64],
-    u: &[f64],
+    rows: Rows,
     lb: &mut [f64],
     ub: &mut [f64],
     is_int: &[bool],
@@ -418,6 +423,7 @@ pub(crate) fn probe_covers(
     passes: usize,
     s: &mut ProbeScratch,
 ) -> Option<usize> {
+    let Rows { index: ri, vals, l, u } = rows;
     let mut count = 0;
     for i in 0..l.len() {
         let sign = match (l[i].is_finite(), u[i].is_finite()) {
@@ -460,7 +466,7 @@ pub(crate) fn probe_covers(
             // The good value lowers the row.
             if a > 0.0 { s.ub0[j] = 0.0 } else { s.lb0[j] = 1.0 }
             let seed = Seed::Columns(core::slice::from_ref(&j));
-            if matches!(propagate(ri, vals, l, u, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible) {
+            if matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible) {
                 continue;
             }
             any = true;
@@ -539,7 +545,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, -10.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![1.0, 0.0], vec![5.0, 1.0]);
-        let r = propagate(&ri, a.val(), &[f64::NEG_INFINITY], &[0.0], &mut lb, &mut ub, &[false, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Tightened(1)));
         assert_eq!((lb[1], ub[1]), (1.0, 1.0));
     }
@@ -550,7 +556,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![0.0, 0.0], vec![1.0, 1.0]);
-        let r = propagate(&ri, a.val(), &[3.0], &[f64::INFINITY], &mut lb, &mut ub, &[true, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[3.0], u: &[f64::INFINITY] }, &mut lb, &mut ub, &[true, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Infeasible));
     }
 
@@ -594,13 +600,13 @@ mod tests {
         let (a, l, u, mut lb, mut ub) = two_regions();
         let ri = RowIndex::new(&a);
         let mut s = ProbeScratch::new(3, l.len());
-        let r = probe_covers(&ri, a.val(), &l, &u, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s);
+        let r = probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s);
         assert_eq!(r, Some(1));
         // y + w ≤ 1: y = 0 (z ≥ 3) or w = 0 (z ≥ 5).
         assert!(lb[0] > 3.0 - 1e-6 && lb[0] < 3.0 + 1e-6, "{}", lb[0]);
         // With z ≤ 2 neither case is possible.
         let (mut lb, mut ub) = (vec![0.0; 3], vec![2.0, 1.0, 1.0]);
-        assert_eq!(probe_covers(&ri, a.val(), &l, &u, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s), None);
+        assert_eq!(probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s), None);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The relaxation: presolve on the original data, the reduced and regularised QP it
 //! becomes, node propagation, and node QP solves with the cutoff.
 
-use super::presolve::{self, Propagation, Seed};
+use super::presolve::{self, Propagation, Rows, Seed};
 use super::reduce::Elimination;
 use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
 use crate::clock::Clock;
@@ -35,11 +35,9 @@ impl MiqpSolver {
         }
         self.prop_lb.copy_from_slice(&self.root_lb);
         self.prop_ub.copy_from_slice(&self.root_ub);
+        let rows = Rows { index: &self.rows, vals: self.orig.a.val(), l: &self.orig.l, u: &self.orig.u };
         let r = presolve::propagate(
-            &self.rows,
-            self.orig.a.val(),
-            &self.orig.l,
-            &self.orig.u,
+            rows,
             &mut self.prop_lb,
             &mut self.prop_ub,
             &self.is_int,
@@ -87,10 +85,7 @@ impl MiqpSolver {
     /// problems. False: infeasible.
     fn probe_presolve(&mut self) -> bool {
         match presolve::probe_covers(
-            &self.rows,
-            &self.rel_a,
-            &self.rel_l,
-            &self.rel_u,
+            Rows { index: &self.rows, vals: &self.rel_a, l: &self.rel_l, u: &self.rel_u },
             &mut self.prop_lb,
             &mut self.prop_ub,
             &self.is_int,
@@ -303,10 +298,7 @@ impl MiqpSolver {
             }
         }
         presolve::propagate(
-            &self.rows,
-            &self.rel_a,
-            &self.rel_l,
-            &self.rel_u,
+            Rows { index: &self.rows, vals: &self.rel_a, l: &self.rel_l, u: &self.rel_u },
             &mut self.prop_lb,
             &mut self.prop_ub,
             &self.is_int,

@@ -63,7 +63,7 @@ impl Gram {
         // Forward solve L y = g, then l = D⁻¹ y.
         for i in 0..k {
             let row = &self.l[i * self.cap..i * self.cap + i];
-            self.tmp[i] = g[i] - dot4(row, &self.tmp[..i]);
+            self.tmp[i] = g[i] - dot8(row, &self.tmp[..i]);
         }
         let mut dn = gamma;
         for i in 0..k {
@@ -116,7 +116,7 @@ impl Gram {
         let k = self.k;
         for i in 1..k {
             let row = &self.l[i * self.cap..i * self.cap + i];
-            b[i] -= dot4(row, &b[..i]);
+            b[i] -= dot8(row, &b[..i]);
         }
         for i in 0..k {
             b[i] /= self.d[i];
@@ -187,7 +187,7 @@ impl Gram {
 /// sum, and eight independent ones fill the SIMD lanes (15–20 % off the MIQP
 /// closed loops against four).
 #[inline]
-pub(crate) fn dot4(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot8(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut s = [0.0f64; 8];

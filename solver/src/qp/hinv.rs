@@ -256,7 +256,7 @@ impl HessianInverse {
 pub(crate) fn dense_matvec(h: &[f64], x: &[f64], y: &mut [f64]) {
     let n = x.len();
     for (yi, row) in y.iter_mut().zip(h.chunks_exact(n.max(1))) {
-        *yi = super::gram::dot4(row, x);
+        *yi = super::gram::dot8(row, x);
     }
 }
 
