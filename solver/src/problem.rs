@@ -130,13 +130,18 @@ impl QpProblem {
             Error::InvalidBounds { what, lower, upper, .. } => Error::InvalidBounds { what, index, lower, upper },
             other => other,
         };
-        for i in 0..m {
-            let (lo, hi) = (pick(l, &self.l, i), pick(u, &self.u, i));
-            check_bounds("row bounds l/u", &[lo], &[hi]).map_err(|e| at(e, i))?;
+        // Only pairs with a new side can have become inconsistent.
+        if l.is_some() || u.is_some() {
+            for i in 0..m {
+                let (lo, hi) = (pick(l, &self.l, i), pick(u, &self.u, i));
+                check_bounds("row bounds l/u", &[lo], &[hi]).map_err(|e| at(e, i))?;
+            }
         }
-        for j in 0..n {
-            let (lo, hi) = (pick(lb, &self.lb, j), pick(ub, &self.ub, j));
-            check_bounds("variable bounds lb/ub", &[lo], &[hi]).map_err(|e| at(e, j))?;
+        if lb.is_some() || ub.is_some() {
+            for j in 0..n {
+                let (lo, hi) = (pick(lb, &self.lb, j), pick(ub, &self.ub, j));
+                check_bounds("variable bounds lb/ub", &[lo], &[hi]).map_err(|e| at(e, j))?;
+            }
         }
         for (src, dst) in [(l, &mut self.l), (u, &mut self.u), (lb, &mut self.lb), (ub, &mut self.ub)] {
             if let Some(v) = src {

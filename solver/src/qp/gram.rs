@@ -124,6 +124,22 @@ impl Gram {
         self.back_substitute(b, k);
     }
 
+    /// Solve G x = b in place, keeping the forward solve L y = b in `fwd`: its first
+    /// `valid` entries are taken as they are, from an earlier call whose b and L
+    /// agreed on those leading rows (an append leaves them alone, a removal at p
+    /// keeps the first p). DAQP's incremental μ*: it halves the solve after an add.
+    pub(crate) fn solve_keeping_forward(&self, b: &mut [f64], fwd: &mut [f64], valid: usize) {
+        let k = self.k;
+        for i in valid.min(k)..k {
+            let row = &self.l[i * self.cap..i * self.cap + i];
+            fwd[i] = b[i] - dot8(row, &fwd[..i]);
+        }
+        for i in 0..k {
+            b[i] = fwd[i] / self.d[i];
+        }
+        self.back_substitute(b, k);
+    }
+
     /// Lᵀ x = b in place. Row by row from the last, so each row of the row-major
     /// factor is read contiguously (a column sweep of Lᵀ).
     fn back_substitute(&self, b: &mut [f64], k: usize) {
@@ -229,6 +245,37 @@ mod tests {
         let g = gram_of(rows);
         for (i, gi) in g.iter().enumerate() {
             assert_eq!(gram.append(&gi[..i], gi[i], 1e-12), Append::Added);
+        }
+    }
+
+    #[test]
+    fn forward_kept_across_appends_and_removals_matches_a_full_solve() {
+        let rows: Vec<Vec<f64>> = (0..7).map(|i| (0..9).map(|j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 9.0 } else { 0.0 }).collect()).collect();
+        let g = gram_of(&rows);
+        let mut gram = Gram::new(9);
+        let b: Vec<f64> = (0..7).map(|i| 1.0 + i as f64).collect();
+        let mut fwd = vec![0.0; 9];
+        let mut valid = 0;
+        let mut members: Vec<usize> = Vec::new();
+        for (step, &op) in [0usize, 1, 2, 3, 99, 4, 5, 98, 6].iter().enumerate() {
+            if op >= 98 {
+                let p = op - 97; // remove the member at position 1 or 2
+                gram.remove(p);
+                members.remove(p);
+                valid = valid.min(p);
+            } else {
+                let gi: Vec<f64> = members.iter().map(|&m| g[m][op]).collect();
+                assert_eq!(gram.append(&gi, g[op][op], 1e-12), Append::Added);
+                members.push(op);
+            }
+            let mut x: Vec<f64> = members.iter().map(|&m| b[m]).collect();
+            let mut full = x.clone();
+            gram.solve_keeping_forward(&mut x, &mut fwd, valid);
+            valid = members.len();
+            gram.solve(&mut full);
+            for (a, c) in x.iter().zip(&full) {
+                assert!((a - c).abs() <= 1e-9 * c.abs().max(1.0), "step {step}: {a} vs {c}");
+            }
         }
     }
 

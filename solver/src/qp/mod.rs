@@ -176,6 +176,10 @@ struct Workspace {
     mu: Vec<f64>,
     mu_star: Vec<f64>,
     bhat: Vec<f64>,
+    /// Forward solve of L y = −b̂ from the last μ* (see `Gram::solve_keeping_forward`)
+    /// and how many of its leading entries still hold.
+    fwd: Vec<f64>,
+    fwd_valid: usize,
     /// Position in `w` of each constraint, or `NONE`.
     pos: Vec<usize>,
     /// Constraints found redundant with the current working set.
@@ -192,6 +196,9 @@ struct Workspace {
     s: Vec<f64>,
     hc: Vec<f64>,
     ax: Vec<f64>,
+    /// `ax` is the scaled A x̄ of the final x̄ (the last violation scan's): `finish`
+    /// then unscales it instead of multiplying by the original A again.
+    ax_final: bool,
     tmp_n: Vec<f64>,
     tmp_m: Vec<f64>,
     /// Whether `xk` holds a usable prox centre from a previous solve or the caller.
@@ -233,6 +240,8 @@ impl Workspace {
             mu: Vec::with_capacity(cap),
             mu_star: vec![0.0; cap],
             bhat: Vec::with_capacity(cap),
+            fwd: vec![0.0; cap],
+            fwd_valid: 0,
             pos: vec![NONE; m + n],
             skip: vec![false; m + n],
             add_count: vec![0; m + n],
@@ -245,6 +254,7 @@ impl Workspace {
             s: vec![0.0; n],
             hc: vec![0.0; n],
             ax: vec![0.0; m],
+            ax_final: false,
             tmp_n: vec![0.0; n],
             tmp_m: vec![0.0; m],
             have_x: false,
@@ -271,6 +281,7 @@ impl Workspace {
         self.mu.clear();
         self.bhat.clear();
         self.gram.clear();
+        self.fwd_valid = 0;
     }
 
     /// Record constraint i as the newest member (its Gram row is already appended).
@@ -286,6 +297,7 @@ impl Workspace {
     fn remove_at(&mut self, t: usize) {
         self.changes += 1;
         self.gram.remove(t);
+        self.fwd_valid = self.fwd_valid.min(t);
         self.pos[self.w[t]] = NONE;
         self.w.remove(t);
         self.side.remove(t);
@@ -388,12 +400,20 @@ impl QpSolver {
     }
 
     fn scale_bounds(&mut self) {
-        let (m, n) = (self.m, self.n);
-        for i in 0..m {
+        self.scale_row_bounds();
+        self.scale_column_bounds();
+    }
+
+    fn scale_row_bounds(&mut self) {
+        for i in 0..self.m {
             let e = self.scaling.e[i];
             self.lo[i] = self.orig.l[i] * e;
             self.hi[i] = self.orig.u[i] * e;
         }
+    }
+
+    fn scale_column_bounds(&mut self) {
+        let (m, n) = (self.m, self.n);
         for j in 0..n {
             let d = self.scaling.d[j];
             self.lo[m + j] = self.orig.lb[j] / d;
@@ -539,6 +559,7 @@ impl QpSolver {
             return;
         }
         self.ws.gram.copy_from(&st.gram);
+        self.ws.fwd_valid = 0;
         for (t, &i) in st.w.iter().enumerate() {
             self.ws.pos[i] = t;
         }
@@ -671,7 +692,12 @@ impl QpSolver {
         ub: Option<&[f64]>,
     ) -> Result<(), Error> {
         self.orig.replace_bounds(l, u, lb, ub)?;
-        self.scale_bounds();
+        if l.is_some() || u.is_some() {
+            self.scale_row_bounds();
+        }
+        if lb.is_some() || ub.is_some() {
+            self.scale_column_bounds();
+        }
         self.retype_working_set();
         Ok(())
     }
@@ -814,6 +840,7 @@ impl QpSolver {
     fn run(&mut self, clock: &dyn Clock, t0: f64) -> (Status, usize) {
         let n = self.n;
         let mut iters = 0usize;
+        self.ws.ax_final = false;
         if !self.ws.have_x {
             self.ws.xk.iter_mut().for_each(|v| *v = 0.0);
         }
@@ -847,6 +874,8 @@ impl QpSolver {
                 // original data confirm it to ACCEPT_TOL, and says numerical_error
                 // otherwise.
                 let _ = clean;
+                // The scan that found nothing violated multiplied this very x̄.
+                self.ws.ax_final = true;
                 return (Status::Optimal, iters);
             }
             // A settled working set: solve the original problem on it exactly.
@@ -907,6 +936,8 @@ impl QpSolver {
         self.ws.add_count.iter_mut().for_each(|c| *c = 0);
         // A call that ended early (cutoff, infeasible, limit) can leave flags behind.
         self.ws.skip.iter_mut().for_each(|v| *v = false);
+        // b̂ was just recomputed for every member.
+        self.ws.fwd_valid = 0;
         loop {
             let bland = *iters >= bland_after;
             *iters += 1;
@@ -921,7 +952,8 @@ impl QpSolver {
             for t in 0..k {
                 self.ws.mu_star[t] = -self.ws.bhat[t];
             }
-            self.ws.gram.solve(&mut self.ws.mu_star[..k]);
+            self.ws.gram.solve_keeping_forward(&mut self.ws.mu_star[..k], &mut self.ws.fwd, self.ws.fwd_valid);
+            self.ws.fwd_valid = k;
             if self.ws.mu_star[..k].iter().any(|v| !v.is_finite()) {
                 return Inner::Limit(Status::NumericalError);
             }
@@ -1402,9 +1434,15 @@ impl QpSolver {
             }
             sol.working_set.push((i, active_bound(self.ws.side[t])));
         }
-        // Residuals on the original problem.
+        // Residuals on the original problem: A x = E⁻¹ Ā x̄ (only round-off apart).
         let orig = &self.orig;
-        csc_matvec(&orig.a, &sol.x, &mut self.ws.tmp_m);
+        if self.ws.ax_final {
+            for i in 0..m {
+                self.ws.tmp_m[i] = self.ws.ax[i] / sc.e[i];
+            }
+        } else {
+            csc_matvec(&orig.a, &sol.x, &mut self.ws.tmp_m);
+        }
         let mut prim = 0.0f64;
         let mut comp = 0.0f64;
         for i in 0..m {
@@ -1435,15 +1473,18 @@ impl QpSolver {
         for j in 0..n {
             self.ws.tmp_n[j] += orig.q[j] + sol.z[j];
         }
-        let mut aty_norm = 0.0f64;
-        let cp = orig.a.symbolic().col_ptr();
-        let ri = orig.a.symbolic().row_idx();
-        let av = orig.a.val();
-        for j in 0..n {
-            let mut s = 0.0;
-            for k in cp[j]..cp[j + 1] {
-                s += av[k] * sol.y[ri[k]];
+        // Aᵀy from the working set's rows alone (y is zero elsewhere):
+        // Aᵀy = D⁻¹ Āᵀ μ / c.
+        self.ws.s.iter_mut().for_each(|v| *v = 0.0);
+        for t in 0..self.ws.w.len() {
+            let i = self.ws.w[t];
+            if i < m {
+                self.a.row_axpy(i, self.ws.mu[t], &mut self.ws.s);
             }
+        }
+        let mut aty_norm = 0.0f64;
+        for j in 0..n {
+            let s = self.ws.s[j] / (sc.c * sc.d[j]);
             aty_norm = aty_norm.max(s.abs());
             self.ws.tmp_n[j] += s;
         }
