@@ -850,6 +850,7 @@ impl QpSolver {
         let prox = self.eps > 0.0;
         let rounds = if prox { self.settings.max_prox_iter } else { 1 };
         let mut prev_step = f64::INFINITY;
+        self.pin_fixed_columns();
         for round in 0..rounds {
             // f = q̄ − ε x_k; w0 = H⁻¹ f; b̂ for the working set.
             for j in 0..n {
@@ -914,6 +915,21 @@ impl QpSolver {
             self.ws.xk.copy_from_slice(&self.ws.x);
         }
         (Status::MaxIterations, iters)
+    }
+
+    /// Put every fixed column's bound (lb = ub) into the working set before the
+    /// iterations start. Its multiplier is free, so the dual point stays feasible,
+    /// and the optimum has it active anyway: found one by one, each would cost an
+    /// iteration (on the MIQP closed loops 35–62 % of all adds were such bounds,
+    /// of the binaries that branching and propagation fix).
+    fn pin_fixed_columns(&mut self) {
+        let m = self.m;
+        for j in 0..self.n {
+            let i = m + j;
+            if self.lo[i] == self.hi[i] && self.ws.pos[i] == NONE {
+                self.push_constraint(i, Side2::Equal, 0.0);
+            }
+        }
     }
 
     /// No columns: feasible iff every row's bounds admit 0.
@@ -1585,4 +1601,3 @@ fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {
         None => Ok(()),
     }
 }
-
