@@ -60,13 +60,16 @@ impl Gram {
     pub(crate) fn append(&mut self, g: &[f64], gamma: f64, eps_pivot: f64) -> Append {
         let k = self.k;
         debug_assert!(g.len() >= k);
-        // Forward solve L y = g, then l = D⁻¹ y.
-        for i in 0..k {
-            let row = &self.l[i * self.cap..i * self.cap + i];
-            self.tmp[i] = g[i] - dot8(row, &self.tmp[..i]);
+        // Forward solve L y = g, then l = D⁻¹ y. y is zero up to g's first nonzero
+        // (a bound's g is nonzero only at the rows holding its column).
+        let first = g[..k].iter().position(|&v| v != 0.0).unwrap_or(k);
+        self.tmp[..first].iter_mut().for_each(|v| *v = 0.0);
+        for i in first..k {
+            let row = &self.l[i * self.cap + first..i * self.cap + i];
+            self.tmp[i] = g[i] - dot8(row, &self.tmp[first..i]);
         }
         let mut dn = gamma;
-        for i in 0..k {
+        for i in first..k {
             let li = self.tmp[i] / self.d[i];
             dn -= li * self.tmp[i];
             self.tmp[i] = li;

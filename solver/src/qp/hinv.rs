@@ -202,6 +202,12 @@ impl HessianInverse {
         max
     }
 
+    /// H⁻¹_jj when P̄ couples column j to no other (H⁻¹e_j is then that times e_j).
+    #[inline]
+    pub(crate) fn uncoupled_inverse(&self, j: usize) -> Option<f64> {
+        if self.pos[j] == NONE { Some(self.diag[j]) } else { None }
+    }
+
     /// y = H⁻¹x.
     pub(crate) fn apply(&mut self, x: &[f64], y: &mut [f64]) {
         let nb = self.block.len();

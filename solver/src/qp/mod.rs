@@ -484,6 +484,30 @@ impl QpSolver {
         }
     }
 
+    /// Constraint i's column of G against the working set: `hc` = H⁻¹c_i,
+    /// `g[t]` = c_{w_t}ᵀ H⁻¹ c_i; returns c_iᵀ H⁻¹ c_i. The bound of a column that
+    /// P̄ couples to nothing (branch and bound's binaries) takes a shortcut: H⁻¹c_i
+    /// is a multiple of e_j, so each entry is one coefficient of a member.
+    fn gram_column(&mut self, i: usize) -> f64 {
+        let m = self.m;
+        Self::hinv_c(&self.hinv, &self.a, m, i, &mut self.ws.hc);
+        let k = self.ws.w.len();
+        if i >= m {
+            if let Some(h) = self.hinv.uncoupled_inverse(i - m) {
+                let j = i - m;
+                for t in 0..k {
+                    let r = self.ws.w[t];
+                    self.ws.g[t] = if r < m { h * self.a.coeff(r, j) } else if r == i { h } else { 0.0 };
+                }
+                return h;
+            }
+        }
+        for t in 0..k {
+            self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
+        }
+        self.c_dot(i, &self.ws.hc)
+    }
+
     /// Primal tolerance of constraint i at scaled bound b: `eps_primal·max(1, |b|)`
     /// in the *original* units (a row's scale E_i, a column's 1/D_j).
     #[inline]
@@ -655,13 +679,8 @@ impl QpSolver {
     /// Add constraint i to the working set's factor if independent; returns whether it
     /// was added. Used outside the iterations (warm starts, refactorisation).
     fn push_constraint(&mut self, i: usize, side: Side2, mu: f64) -> bool {
-        let m = self.m;
-        Self::hinv_c(&self.hinv, &self.a, m, i, &mut self.ws.hc);
+        let gamma = self.gram_column(i);
         let k = self.ws.w.len();
-        for t in 0..k {
-            self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
-        }
-        let gamma = self.c_dot(i, &self.ws.hc);
         match self.ws.gram.append(&self.ws.g[..k], gamma, self.settings.eps_pivot) {
             Append::Added => {
                 self.ws.push_member(i, side, mu, 0.0);
@@ -1142,14 +1161,9 @@ impl QpSolver {
     /// combination of the working set with consistent bounds (rounding made it look
     /// violated).
     fn add_violated(&mut self, j: usize, side: Side2, bland: bool) -> Added {
-        let (n, m) = (self.n, self.m);
+        let n = self.n;
         let st = self.settings;
-        Self::hinv_c(&self.hinv, &self.a, m, j, &mut self.ws.hc);
-        let k0 = self.ws.w.len();
-        for t in 0..k0 {
-            self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
-        }
-        let gamma = self.c_dot(j, &self.ws.hc);
+        let gamma = self.gram_column(j);
         let bhat_j = self.bound(j, side) + self.c_dot(j, &self.ws.w0);
         // Direction of the new multiplier: + at an upper bound, − at a lower one.
         let r = self.c_dot(j, &self.ws.x);

@@ -73,6 +73,15 @@ impl Csr {
         s
     }
 
+    /// Entry (i, j), zero when not stored (columns within a row ascend).
+    pub(crate) fn coeff(&self, i: usize, j: usize) -> f64 {
+        let r = self.ptr[i]..self.ptr[i + 1];
+        match self.col[r.clone()].binary_search(&j) {
+            Ok(k) => self.val[r.start + k],
+            Err(_) => 0.0,
+        }
+    }
+
     /// y += alpha * row i.
     #[inline]
     pub(crate) fn row_axpy(&self, i: usize, alpha: f64, y: &mut [f64]) {
