@@ -55,7 +55,10 @@ pub struct MiqpSettings {
     /// trusted (reliability branching); `0` branches on pseudo-costs and
     /// fractionality alone. Default `1`.
     pub reliability: u32,
-    /// Most candidates probed by strong branching at one node. Default `8`.
+    /// Most candidates probed by strong branching at one node. Default `12`: on the
+    /// planner's closed loops 12 against 8 took Example 1 from 8 426 to 7 472 nodes
+    /// (1.75 s to 1.41 s in total) and the experiment from 31 280 to 29 419; 16
+    /// needed fewer nodes on Example 1 but more time on both.
     pub strong_candidates: usize,
     /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
     /// of width one (binaries), relative to the largest diagonal of P. The
@@ -93,7 +96,7 @@ impl Default for MiqpSettings {
             probing: true,
             rounding: true,
             reliability: 1,
-            strong_candidates: 8,
+            strong_candidates: 12,
             binary_regularization: 1e-6,
         }
     }
