@@ -135,3 +135,56 @@ fn the_planner_allocates_nothing_per_sample() {
         assert_eq!(late, 0, "allocations per sample: {per_sample:?}");
     }
 }
+
+/// Algorithm 1 on the robot side (scan processing, the height EKF, the state machine
+/// and the MIQP planner) allocates nothing per sample, from the first one. The
+/// head follows each period's reference exactly and scans come from the
+/// experiment's world, so the run passes through approach, observation, raising
+/// and landing.
+#[test]
+fn the_climb_controller_allocates_nothing_per_sample() {
+    use snake::climb::{Climb, HeadState, State};
+    use snake::climb::mpc_planner::MpcPlanner;
+    use snake::rng::Rng;
+    use snake::sensors::{simulate_scan, LrfPose, Scan};
+    use snake::sim::Scenario;
+
+    let sc = Scenario::experiment();
+    let planner = MpcPlanner::experiment().unwrap();
+    let mut climb = Climb::new(sc.climb.clone(), planner, sc.x_head0).unwrap();
+    let mut rng = Rng::new(7);
+    let mut scan = Scan::with_capacity(sc.lrf.beams);
+    let edge = sc.world.edge(0).unwrap();
+    let (z_rear, h) = (edge.z_before, edge.z_after - edge.z_before);
+    let delta = sc.climb.delta;
+    let mut head = HeadState { x: sc.x_head0, z: 0.0, vx: 0.0, vz: 0.0 };
+    let mut seen = Vec::with_capacity(8);
+    let (mut counted, mut samples) = (0usize, 0usize);
+    for k in 0..400 {
+        let pose = LrfPose { x: head.x, z: z_rear + head.z + sc.robot.lrf_height, pitch: 0.0 };
+        simulate_scan(&sc.world, pose, &sc.lrf, &mut rng, &mut scan);
+        let mut decision = None;
+        let a = allocations(|| decision = Some(climb.step(k as f64 * delta, &scan, head, 0.0).unwrap()));
+        counted += a;
+        samples += 1;
+        let d = decision.unwrap();
+        if !seen.contains(&d.state) {
+            seen.push(d.state);
+        }
+        let r = d.reference(delta);
+        head = HeadState { x: r.x, z: r.z, vx: r.vx, vz: r.vz };
+        // Landing by contact: over the front plane and down on it.
+        if head.x > edge.x && head.z <= h {
+            head.z = h;
+            head.vz = 0.0;
+            climb.landed(head);
+        }
+        if climb.state() == State::BodyClimbing {
+            break;
+        }
+    }
+    for s in [State::Approaching, State::Observation, State::HeadRaising, State::BodyClimbing] {
+        assert!(seen.contains(&s) || climb.state() == s, "the run never reached {s:?} (saw {seen:?})");
+    }
+    assert_eq!(counted, 0, "{counted} allocations in {samples} samples of Algorithm 1");
+}

@@ -16,8 +16,9 @@
 //! broadcast ([`bus_io::safe_stop`]).
 //!
 //! Allocation: buffers (scans, telemetry, timing samples, log line) are set up before
-//! the first sample. Per sample, the snake crate's estimator and the MIQP planner
-//! allocate inside (their own work vectors); a planner error allocates its message.
+//! the first sample. Algorithm 1 itself (the snake crate's estimator, state machine
+//! and MIQP planner) allocates nothing per sample (`tests/tests/no_allocation.rs`);
+//! a planner error allocates its message.
 
 use std::io::Write;
 use std::time::{Duration, Instant};

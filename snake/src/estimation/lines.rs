@@ -77,7 +77,7 @@ impl Default for LineParams {
     }
 }
 
-/// Reusable buffers, so extraction does not allocate after the first scans.
+/// Reusable buffers, so extraction does not allocate.
 #[derive(Debug, Default, Clone)]
 pub struct LineExtractor {
     /// Settings.
@@ -89,9 +89,11 @@ pub struct LineExtractor {
 }
 
 impl LineExtractor {
-    /// With settings.
+    /// With settings, and room for scans of up to 1024 points (one URG-04LX scan
+    /// has 667 beams): extraction then never allocates.
     pub fn new(params: LineParams) -> Self {
-        LineExtractor { params, ..Default::default() }
+        let cap = 1024;
+        LineExtractor { params, stack: Vec::with_capacity(cap), segs: Vec::with_capacity(cap), lines: Vec::with_capacity(cap) }
     }
 
     /// Extracts lines from ordered points; the result is in `self.lines`.
