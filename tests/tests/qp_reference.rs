@@ -17,13 +17,16 @@ const MAX_ITER: usize = 20_000;
 const ILL_GRAM: &str = "working-set Gram matrix of nearly dependent rows is ill-conditioned under eps_prox = 1e-6";
 
 /// (name, reason). Keep reasons concrete; remove an entry as soon as it passes.
+/// Where these stop at the iteration limit moves with round-off (any change to the
+/// order of floating-point operations), so the printed line gives the objective
+/// reached, not the reason.
 const KNOWN_FAILURES: &[(&str, &str)] = &[
-    ("QBRANDY", "iteration limit far from the optimum (objective off 4e-1): ILL_GRAM"),
-    ("QETAMACR", "iteration limit, objective off 1e-3: ILL_GRAM"),
-    ("QFORPLAN", "iteration limit, objective off 7e-2: ILL_GRAM"),
+    ("QBRANDY", "iteration limit far from the optimum: ILL_GRAM"),
+    ("QETAMACR", "iteration limit far from the optimum: ILL_GRAM"),
+    ("QFORPLAN", "iteration limit far from the optimum: ILL_GRAM"),
     ("QSCORPIO", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QCAPRI", "objective right to 3e-13 but the proximal rounds never certify it within 20 000 iterations"),
-    ("QFFFFF80", "iteration limit with the objective within 7e-7, never certified (more iterations drift away): ILL_GRAM"),
+    ("QCAPRI", "the proximal rounds come near the optimum but never certify it within 20 000 iterations"),
+    ("QFFFFF80", "iteration limit near the optimum, never certified (more iterations drift away): ILL_GRAM"),
 ];
 
 /// Problems whose reference status is not "optimal" for a convex solver: VALUES is
