@@ -81,6 +81,9 @@ fn climb_over_ptys<P: HeadPlanner>(speedup: f64, planner: P) {
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     adapter.join().unwrap().unwrap();
     assert_eq!(fw.firmware.applied, report.samples, "{:?}", fw.firmware);
-    assert_eq!(fw.firmware.holds, 1);
+    // One safe stop at the end. The loop resends it once when the modules'
+    // acknowledgements are late (50 ms; a VM stall does that), with the same cmd_seq.
+    assert_eq!(fw.firmware.hold_requests, 1, "{:?}", fw.firmware);
+    assert!((1..=2).contains(&fw.firmware.holds), "{:?}", fw.firmware);
     drop(pty.slave);
 }

@@ -50,6 +50,9 @@ pub struct FirmwareStats {
     pub not_applied: u64,
     /// Hold commands received.
     pub holds: u64,
+    /// Distinct hold requests: a resend of the same command (same `cmd_seq`, when
+    /// the acknowledgements came late) counts once.
+    pub hold_requests: u64,
     /// Torque-off commands or ESTOPs received.
     pub torque_offs: u64,
 }
@@ -76,6 +79,7 @@ pub struct Firmware {
     pc_seen: Option<Instant>,
     next_heartbeat: Instant,
     stats: FirmwareStats,
+    last_hold_seq: Option<u8>,
     hardware: [u8; JOINT_COUNT],
 }
 
@@ -106,6 +110,7 @@ impl Firmware {
             pc_seen: None,
             next_heartbeat: Instant::now(),
             stats: FirmwareStats::default(),
+            last_hold_seq: None,
             hardware: [0; JOINT_COUNT],
         }
     }
@@ -224,7 +229,13 @@ impl Firmware {
                     Self::emit(bus, Message::CommandAck(ack))?;
                 }
                 match c.command {
-                    Command::Hold => self.stats.holds += 1,
+                    Command::Hold => {
+                        self.stats.holds += 1;
+                        if self.last_hold_seq != Some(c.cmd_seq) {
+                            self.last_hold_seq = Some(c.cmd_seq);
+                            self.stats.hold_requests += 1;
+                        }
+                    }
                     Command::TorqueOff => self.stats.torque_offs += 1,
                     _ => {}
                 }
