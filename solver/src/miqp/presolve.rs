@@ -220,12 +220,16 @@ pub(crate) fn propagate(
                     tightened += 1;
                 }
             } else {
-                // Only changes that matter, with a margin against round-off.
+                // Only changes that matter, with a margin against round-off. An
+                // infinite bound takes any finite one (the relative test would be
+                // ∞ − ∞ = NaN there, and no free column was ever bounded).
                 let margin = |v: f64| 1e-9 * v.abs().max(1.0);
-                if new_lo.is_finite() && new_lo - margin(new_lo) > lb[j] + 1e-7 * lb[j].abs().max(1.0) {
+                let lower = |old: f64| old == f64::NEG_INFINITY || new_lo - margin(new_lo) > old + 1e-7 * old.abs().max(1.0);
+                let upper = |old: f64| old == f64::INFINITY || new_hi + margin(new_hi) < old - 1e-7 * old.abs().max(1.0);
+                if new_lo.is_finite() && lower(lb[j]) {
                     lb[j] = new_lo - margin(new_lo);
                 }
-                if new_hi.is_finite() && new_hi + margin(new_hi) < ub[j] - 1e-7 * ub[j].abs().max(1.0) {
+                if new_hi.is_finite() && upper(ub[j]) {
                     ub[j] = new_hi + margin(new_hi);
                 }
             }
@@ -548,6 +552,26 @@ mod tests {
         let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Tightened(1)));
         assert_eq!((lb[1], ub[1]), (1.0, 1.0));
+    }
+
+    #[test]
+    fn propagation_bounds_free_columns() {
+        // A dynamics chain from a free initial state: x0 = 0.7, x1 − x0 − u = 0 with
+        // u in [−0.1, 0.1] and x0, x1 free. Then −x1 + 0.5 y ≤ −0.75 (y binary)
+        // forces y = 0 once x1 ≤ 0.8 is known.
+        let trip = [(0, 0, 1.0), (1, 0, -1.0), (1, 1, 1.0), (1, 2, -1.0), (2, 1, -1.0), (2, 3, 0.5)];
+        let a = csc_from_triplets(3, 4, &trip).unwrap();
+        let ri = RowIndex::new(&a);
+        let inf = f64::INFINITY;
+        let (mut lb, mut ub) = (vec![-inf, -inf, -0.1, 0.0], vec![inf, inf, 0.1, 1.0]);
+        let (l, u) = ([0.7, 0.0, -inf], [0.7, 0.0, -0.75]);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, false, false, true], 1e-6, 5, &mut RowQueue::new(3), Seed::All);
+        assert!(matches!(r, Propagation::Tightened(_)));
+        assert!((lb[0] - 0.7).abs() < 1e-8 && (ub[0] - 0.7).abs() < 1e-8, "x0 in [{}, {}]", lb[0], ub[0]);
+        // x1 ≤ 0.7 + 0.1 from the chain, x1 ≥ 0.75 from the last row.
+        assert!((lb[1] - 0.75).abs() < 1e-8 && (ub[1] - 0.8).abs() < 1e-8, "x1 in [{}, {}]", lb[1], ub[1]);
+        // 0.5 y ≤ x1 − 0.75 ≤ 0.05: y = 0.
+        assert_eq!((lb[3], ub[3]), (0.0, 0.0));
     }
 
     #[test]
