@@ -56,10 +56,10 @@ pub struct MiqpSettings {
     /// fractionality alone. Default `1`.
     pub reliability: u32,
     /// Most candidates probed by strong branching at one node. Default `12`: on the
-    /// planner's closed loops 12 against 8 took Example 1 from 8 426 to 7 472 nodes
-    /// (1.81 s to 1.41 s in total) and the experiment from 31 280 to 29 419; 16
-    /// needed fewer nodes on Example 1 but more time on both cold sets. Not every
-    /// instance gains: Example 1's first plan went from 29 to 41 nodes.
+    /// planner's exported problems (cold) 12 against 8 needs 6 714 against 7 676
+    /// nodes for Example 1's 33 samples and 31 399 against 31 868 for the
+    /// experiment's 76, and took Example 1's closed loop from 1.81 s to 1.41 s;
+    /// 16 needed fewer nodes on Example 1 but more time on both cold sets.
     pub strong_candidates: usize,
     /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
     /// of width one (binaries), relative to the largest diagonal of P. The
