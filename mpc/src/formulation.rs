@@ -149,6 +149,20 @@ impl Layout {
     pub fn w(&self, tau: usize) -> usize {
         self.col_w + tau - 1
     }
+    /// Binaries per predicted sample (κ_1..κ_5); they are the problem's only
+    /// integers, in column order sample by sample.
+    pub fn binaries_per_sample(&self) -> usize {
+        NK
+    }
+    /// Copy the binaries κ_1..κ_5 of every predicted sample from `src` to `dst`,
+    /// `shift` samples earlier (sample τ gets those of τ + shift); past the horizon
+    /// the last sample's are repeated. Both slices have [`Layout::ncols`] entries.
+    pub fn copy_binaries_shifted(&self, src: &[f64], shift: usize, dst: &mut [f64]) {
+        for tau in 1..=self.n {
+            let (from, to) = (self.kappa((tau + shift).min(self.n), 1), self.kappa(tau, 1));
+            dst[to..to + NK].copy_from_slice(&src[from..from + NK]);
+        }
+    }
 }
 
 /// Where [`Formulation::check`] found its worst violation.

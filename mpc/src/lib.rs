@@ -82,12 +82,21 @@
 //!   the viewing height at the edge of (i) cannot reach (iii) within δ while its
 //!   input is held for δ_c, and the closed loop of the experiment hovered there for
 //!   400 s. The corner cut stays; use `transition` there (the chords).
-//! * **Warm start and fallback.** The previous plan's inputs, shifted by
-//!   `round(δ/δ_c)` predicted samples (0 past the old horizon), are simulated from
-//!   the new state; binaries as in [`Formulation::trajectory_from_inputs`]. If that
-//!   candidate passes the check it is handed to the solver as the start and kept as
-//!   the fallback. The time budget is given to the solver through a clock that runs
-//!   `1/budget` times as fast (its time limit is fixed at setup).
+//! * **Warm start and fallback.** The previous plan, shifted by `round(δ/δ_c)`
+//!   predicted samples, warm-starts the solver in two ways. Its binaries (the last
+//!   sample's repeated past the old horizon) are the start: the solver fixes them,
+//!   re-optimises the continuous part from the new state and uses the result as its
+//!   first incumbent if it is feasible. Its pseudo-costs carry over, shifted the
+//!   same way ([`solver::miqp::MiqpSolver::carry_pseudocosts`]). Separately, its
+//!   inputs (0 past the old horizon) are simulated from the new state, with
+//!   binaries as in [`Formulation::trajectory_from_inputs`]; if that candidate
+//!   passes the check it is the fallback. Handing the solver that candidate as the
+//!   start instead gave it a start on 10 of Example 1's 32 later samples and 19 of
+//!   the experiment's 75 (replayed inputs leave the regions, and with δ_c = 4δ the
+//!   shift rounds to 0); the binaries are used on all 32 and on 74 of 75. The
+//!   carried pseudo-costs then cut the experiment loop's solve time by half again
+//!   (Example 1's by about 20 %). The time budget is
+//!   the solver's time limit for the sample.
 //! * **Experiment `l`.** Not printed for the experiment; Assumption 1 defines it as
 //!   `l_f0 + l_b0 = 0.176 m`.
 //! * **Simple controller (26)** has two gains `k_1` (velocity) and `k_2`

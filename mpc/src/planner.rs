@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus};
+use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus, StartOutcome};
 use solver::VarKind;
 
 use crate::formulation::regions_of;
@@ -64,6 +64,8 @@ pub struct Plan {
     pub nodes: usize,
     /// What the solver said (also for a fallback plan).
     pub solver_status: MiqpStatus,
+    /// What the solver made of the warm start (the previous plan's binaries).
+    pub start: StartOutcome,
 }
 
 /// The receding-horizon planner. All buffers are sized in [`Planner::new`]; a call to
@@ -79,6 +81,8 @@ pub struct Planner {
     has_prev: bool,
     shifted_inputs: Vec<f64>,
     candidate: Vec<f64>,
+    /// The solver's starting point: the candidate with the previous plan's binaries.
+    start: Vec<f64>,
     x: Vec<f64>,
     /// Whether the last call's shifted candidate passed the check.
     candidate_ok: bool,
@@ -99,6 +103,7 @@ impl Planner {
             solve_time_s: 0.0,
             nodes: 0,
             solver_status: MiqpStatus::Infeasible,
+            start: StartOutcome::NotGiven,
         };
         Ok(Planner {
             form,
@@ -108,6 +113,7 @@ impl Planner {
             has_prev: false,
             shifted_inputs: vec![0.0; 2 * nh],
             candidate: vec![0.0; n],
+            start: vec![0.0; n],
             x: vec![0.0; n],
             candidate_ok: false,
         })
@@ -157,7 +163,7 @@ impl Planner {
 
         // The previous plan shifted by one sample δ: predicted sample τ now starts
         // δ later, i.e. at old sample τ + δ/δ_c (rounded); past the old horizon the
-        // input is 0.
+        // input is 0. Its inputs from the new state make the fallback candidate.
         self.candidate_ok = false;
         if self.has_prev {
             let p = self.form.params();
@@ -171,9 +177,17 @@ impl Planner {
             }
             self.form.trajectory_from_inputs(&self.shifted_inputs, &mut self.candidate, CHECK_TOL);
             self.candidate_ok = self.form.check(&self.candidate, CHECK_TOL).is_ok();
-            if self.candidate_ok {
-                self.solver.set_start(&self.candidate)?;
-            }
+            // The solver's start takes the previous plan's binaries, shifted the same
+            // way, not the candidate's: the solver fixes them and re-optimises the
+            // rest from the new state, where the candidate's replayed inputs often
+            // leave the regions.
+            self.start.copy_from_slice(&self.candidate);
+            let lay = &self.form.layout;
+            lay.copy_binaries_shifted(&self.x, shift, &mut self.start);
+            self.solver.set_start(&self.start)?;
+            // Branching gains move with the plan as well (fewer strong-branching
+            // probes; see the crate docs for what each part buys).
+            self.solver.carry_pseudocosts(lay.binaries_per_sample() * shift);
         }
 
         self.solver.set_time_limit(budget_s)?;
@@ -182,6 +196,7 @@ impl Planner {
         let solve_time_s = t0.elapsed().as_secs_f64();
         let solver_status = sol.status;
         let nodes = sol.nodes;
+        let start = sol.start;
         let mut status = None;
         if sol.has_incumbent {
             self.x.copy_from_slice(&sol.x);
@@ -208,11 +223,11 @@ impl Planner {
             }
         };
         let objective = self.form.objective(&self.x);
-        self.fill_plan(status, objective, solve_time_s, nodes, solver_status);
+        self.fill_plan(status, objective, solve_time_s, nodes, solver_status, start);
         Ok(&self.plan)
     }
 
-    fn fill_plan(&mut self, status: PlanStatus, objective: f64, solve_time_s: f64, nodes: usize, st: MiqpStatus) {
+    fn fill_plan(&mut self, status: PlanStatus, objective: f64, solve_time_s: f64, nodes: usize, st: MiqpStatus, start: StartOutcome) {
         let lay = &self.form.layout;
         let p = self.form.params();
         let dt = p.prediction_period();
@@ -241,6 +256,7 @@ impl Planner {
         self.plan.solve_time_s = solve_time_s;
         self.plan.nodes = nodes;
         self.plan.solver_status = st;
+        self.plan.start = start;
     }
 }
 

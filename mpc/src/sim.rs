@@ -18,6 +18,7 @@ use crate::expm::{discretize, double_integrator};
 use crate::formulation::regions_of;
 use crate::planner::{PlanStatus, Planner, CHECK_TOL};
 use crate::{HeadState, MpcError, Params};
+use solver::miqp::StartOutcome;
 
 /// Landing tolerance above the true front plane (m).
 pub const LAND_TOL: f64 = 1e-3;
@@ -38,6 +39,8 @@ pub struct LoopSample {
     pub objective: f64,
     pub solve_time_s: f64,
     pub nodes: usize,
+    /// What the solver made of the warm start.
+    pub start: StartOutcome,
     /// Input applied over the next δ.
     pub ux: f64,
     pub uz: f64,
@@ -98,6 +101,7 @@ pub fn closed_loop(
             objective: plan.objective,
             solve_time_s: plan.solve_time_s,
             nodes: plan.nodes,
+            start: plan.start,
             ux,
             uz,
         };

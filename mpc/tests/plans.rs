@@ -4,7 +4,8 @@
 mod common;
 
 use common::{check_plan, in_regions};
-use mpc::sim::closed_loop;
+use mpc::sim::{closed_loop, ClosedLoop};
+use solver::miqp::StartOutcome;
 use mpc::{simple_controller, HeadState, Params, PlanStatus, Planner, StepEstimate};
 use proptest::prelude::*;
 
@@ -107,8 +108,8 @@ proptest! {
 }
 
 /// Closed-loop properties: no passing of the margin line before m̄ observations, a
-/// real landing, every executed sample in a region.
-fn closed_loop_properties(p: &Params, budget: f64, max_samples: usize) -> Vec<PlanStatus> {
+/// real landing, every executed sample in a region. Returns the run.
+fn closed_loop_properties(p: &Params, budget: f64, max_samples: usize) -> ClosedLoop {
     let e = p.scenario.estimate;
     let a1 = e.x_s - e.x_err - p.x_m;
     let run = closed_loop(p, budget, max_samples, |_, _| {}).unwrap();
@@ -124,7 +125,26 @@ fn closed_loop_properties(p: &Params, budget: f64, max_samples: usize) -> Vec<Pl
             assert!(r.iter().any(|&v| v), "executed sample {} ({}, {}) in no region", s.k, s.state.x, s.state.z);
         }
     }
+    run
+}
+
+fn statuses(run: &ClosedLoop) -> Vec<PlanStatus> {
     run.samples.iter().map(|s| s.status).collect()
+}
+
+/// Every sample after the first is offered the previous plan's binaries; on the
+/// ideal double integrator they stay feasible nearly always (the solver re-optimises
+/// the continuous part). Replaying the shifted inputs instead gave a start on only
+/// 10 of Example 1's 32 samples and 19 of the experiment's 75.
+fn assert_warm_starts_used(run: &ClosedLoop, at_least: f64) {
+    let later = &run.samples[1..];
+    assert_eq!(run.samples[0].start, StartOutcome::NotGiven);
+    let used = later.iter().filter(|s| s.start == StartOutcome::Used).count();
+    assert!(
+        used as f64 >= at_least * later.len() as f64,
+        "the warm start was used on {used} of {} samples",
+        later.len()
+    );
 }
 
 #[test]
@@ -134,23 +154,23 @@ fn small_closed_loop_lands_after_observing() {
     p.m_bar = 3;
     p.delta = 0.3;
     p.scenario.start.x = 0.6;
-    let st = closed_loop_properties(&p, f64::INFINITY, 200);
-    assert!(st.iter().all(|s| *s == PlanStatus::Optimal));
+    let run = closed_loop_properties(&p, f64::INFINITY, 200);
+    assert!(statuses(&run).iter().all(|s| *s == PlanStatus::Optimal));
 }
 
-/// Example 1 in closed loop: every sample proven optimal. Slow while the branch and
-/// bound needs seconds per sample: `cargo test -p mpc --release -- --ignored`.
+/// Example 1 in closed loop: every sample proven optimal, warm-started.
 #[test]
-#[ignore]
 fn example1_closed_loop_all_optimal() {
-    let st = closed_loop_properties(&Params::example1(), f64::INFINITY, 400);
-    assert!(st.iter().all(|s| *s == PlanStatus::Optimal));
+    let run = closed_loop_properties(&Params::example1(), f64::INFINITY, 400);
+    assert!(statuses(&run).iter().all(|s| *s == PlanStatus::Optimal));
+    assert_warm_starts_used(&run, 0.95);
 }
 
 #[test]
-#[ignore]
 fn experiment_closed_loop_lands() {
-    closed_loop_properties(&Params::experiment(), f64::INFINITY, 400);
+    let run = closed_loop_properties(&Params::experiment(), f64::INFINITY, 400);
+    assert!(statuses(&run).iter().all(|s| *s == PlanStatus::Optimal));
+    assert_warm_starts_used(&run, 0.95);
 }
 
 /// With δ_c = 4δ the state the robot reaches after one sample lies inside the first

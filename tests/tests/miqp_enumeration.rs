@@ -84,6 +84,39 @@ proptest! {
         prop_assert!(rel_err(sol.objective, f) <= 1e-6);
     }
 
+    /// Pseudo-costs carried from one solve to the next, moved by any shift, steer
+    /// the search of the next problem but never change its answer.
+    #[test]
+    fn carried_pseudocosts_keep_the_optimum(
+        seed in any::<u64>(), nb in 2usize..=10, rows in 0usize..8, shift in 0usize..12, tilt in -2.0f64..2.0,
+    ) {
+        let prob = random_miqp(seed, 3, nb, rows);
+        let mut s = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        s.solve();
+        let mut next = prob.clone();
+        for (j, q) in next.q.iter_mut().enumerate() {
+            *q += tilt * (j as f64 - 2.0);
+        }
+        s.update_q(&next.q).unwrap();
+        s.carry_pseudocosts(shift);
+        let sol = s.solve().clone();
+        match enumerate(&next) {
+            None => prop_assert_eq!(sol.status, MiqpStatus::Infeasible),
+            Some((f, _)) => {
+                prop_assert_eq!(sol.status, MiqpStatus::Optimal);
+                prop_assert!(rel_err(sol.objective, f) <= 1e-6, "b&b {} vs enumeration {}", sol.objective, f);
+            }
+        }
+        // And the carried search is as deterministic as a fresh one.
+        let mut t = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        t.solve();
+        t.update_q(&next.q).unwrap();
+        t.carry_pseudocosts(shift);
+        let again = t.solve();
+        prop_assert_eq!(again.nodes, sol.nodes);
+        prop_assert_eq!(again.objective.to_bits(), sol.objective.to_bits());
+    }
+
     /// Same input, same answer: bit for bit, nodes included.
     #[test]
     fn deterministic(seed in any::<u64>(), nb in 4usize..=12) {

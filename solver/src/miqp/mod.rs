@@ -38,6 +38,9 @@
 //!    then up to `strong_candidates` fractional variables are probed by strong
 //!    branching (both children solved hot from a snapshot of the node). A probe
 //!    whose child is infeasible or cut off fixes the variable the other way at once.
+//!    Pseudo-costs start afresh each solve unless the caller carries them into the
+//!    next one ([`MiqpSolver::carry_pseudocosts`]), as the planner does from sample
+//!    to sample.
 //!
 //! # Memory and determinism
 //!
@@ -198,6 +201,9 @@ pub struct MiqpSolver {
     /// Pseudo-costs per integer: [down, up] sums of gain per unit, and counts.
     pc_sum: Vec<f64>,
     pc_cnt: Vec<u32>,
+    /// Keep the pseudo-costs for the next solve, moved by this many integers
+    /// ([`MiqpSolver::carry_pseudocosts`]); None: start afresh.
+    pc_carry: Option<usize>,
     cand: Vec<usize>,
     start: Vec<f64>,
     has_start: bool,
@@ -276,6 +282,7 @@ impl MiqpSolver {
             pool: NodePool::new(0, ni, 0),
             pc_sum: vec![0.0; 2 * ni],
             pc_cnt: vec![0; 2 * ni],
+            pc_carry: None,
             cand: Vec::with_capacity(ni),
             start: vec![0.0; n],
             has_start: false,
@@ -417,6 +424,19 @@ impl MiqpSolver {
         Ok(())
     }
 
+    /// Let the next solve start from the pseudo-costs learnt so far instead of
+    /// afresh, integer k (in column order) taking those of integer k + `shift`; the
+    /// last `shift` start afresh. For a receding horizon whose integers are laid out
+    /// stage by stage, `shift` is the integers per stage times the stages the plan
+    /// moved: the next problem's stage τ is this one's τ + 1, and its branching
+    /// gains are close. Each carry halves the observation counts (keeping the
+    /// means), so what older problems measured fades and a variable seen only once
+    /// is probed again by strong branching. Used by the next solve only; without
+    /// it pseudo-costs reset.
+    pub fn carry_pseudocosts(&mut self, shift: usize) {
+        self.pc_carry = Some(shift);
+    }
+
     // ----- the solve -----
 
     /// Solve with the wall clock (std) as time source.
@@ -448,11 +468,27 @@ impl MiqpSolver {
         s.stats = MiqpStats { first_incumbent_s: f64::NAN, root_bound: f64::NAN, ..MiqpStats::default() };
         self.cutoff = f64::INFINITY;
         self.reg_eps = self.settings.binary_regularization * self.reg_scale;
-        // Pseudo-costs start afresh: measured on the planner's closed loop, those
-        // learnt on the previous sample's problem misled the branching (Example 1,
-        // samples 8–10: 10 349, 5 159 and 5 375 nodes with them, 141, 203, 142 without).
-        self.pc_sum.iter_mut().for_each(|v| *v = 0.0);
-        self.pc_cnt.iter_mut().for_each(|v| *v = 0);
+        // Pseudo-costs start afresh unless the caller says how the integers moved:
+        // kept in place on the planner's Example 1 loop (whose plan moves one stage a
+        // sample) they misled the branching (samples 8–10: 10 349, 5 159 and 5 375
+        // nodes, against 141, 203 and 142 afresh).
+        // Carried in full, the planner's simulated climbs got slower on three of
+        // six scenarios (stale gains steered the search); halved, all six got
+        // faster than afresh.
+        let shift = self.pc_carry.take().map_or(self.pc_sum.len(), |s| s.saturating_mul(2));
+        let len = self.pc_sum.len();
+        for t in 0..len {
+            let (sum, cnt) = match t.checked_add(shift) {
+                Some(s) if s < len && self.pc_cnt[s] >= 2 => {
+                    // Half the weight, the same mean.
+                    let (old, kept) = (self.pc_cnt[s], self.pc_cnt[s] / 2);
+                    (self.pc_sum[s] * f64::from(kept) / f64::from(old), kept)
+                }
+                _ => (0.0, 0),
+            };
+            self.pc_sum[t] = sum;
+            self.pc_cnt[t] = cnt;
+        }
     }
 
     fn run(&mut self, clock: &dyn Clock, t0: f64) -> MiqpStatus {
@@ -647,4 +683,44 @@ fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {
         return Err(Error::NonFinite { what, index, value: v[index] });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::csc_from_triplets;
+
+    #[test]
+    fn carried_pseudocosts_move_with_the_shift() {
+        // Three binaries, one row x0 + x1 + x2 ≥ 1; only the bookkeeping matters.
+        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1.0)]).unwrap();
+        let a = csc_from_triplets(1, 3, &[(0, 0, 1.0), (0, 1, 1.0), (0, 2, 1.0)]).unwrap();
+        let mut prob = QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.0], vec![f64::INFINITY], vec![0.0; 3], vec![1.0; 3]).unwrap();
+        prob.kinds = vec![VarKind::Integer; 3];
+        let mut s = MiqpSolver::new(&prob, MiqpSettings::default()).unwrap();
+        let learnt = |s: &mut MiqpSolver| {
+            // [down, up] per integer.
+            s.pc_sum.copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+            s.pc_cnt.copy_from_slice(&[1, 2, 3, 4, 5, 6]);
+        };
+        learnt(&mut s);
+        s.carry_pseudocosts(1);
+        s.reset_result();
+        // Counts halve (rounding down), means stay: 3/3 → 1/1, 4/4 → 2/2, 5/5 → 2/2.
+        assert_eq!(s.pc_cnt, [1, 2, 2, 3, 0, 0]);
+        assert_eq!(s.pc_sum, [1.0, 2.0, 2.0, 3.0, 0.0, 0.0]);
+        // Used once: the next reset starts afresh.
+        s.reset_result();
+        assert_eq!(s.pc_cnt, [0; 6]);
+        learnt(&mut s);
+        s.pc_sum[1] = 6.0;
+        s.carry_pseudocosts(0);
+        s.reset_result();
+        // A single observation is forgotten; slot 1 keeps its mean 3.
+        assert_eq!(s.pc_cnt, [0, 1, 1, 2, 2, 3]);
+        assert_eq!(s.pc_sum, [0.0, 3.0, 1.0, 2.0, 2.0, 3.0]);
+        s.carry_pseudocosts(usize::MAX);
+        s.reset_result();
+        assert_eq!(s.pc_cnt, [0; 6]);
+    }
 }

@@ -53,6 +53,17 @@ pub enum StartOutcome {
     Rejected,
 }
 
+impl StartOutcome {
+    /// The snake_case name used in JSON output.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StartOutcome::NotGiven => "not_given",
+            StartOutcome::Used => "used",
+            StartOutcome::Rejected => "rejected",
+        }
+    }
+}
+
 /// Counters of one solve, for tuning and the benchmarks.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct MiqpStats {

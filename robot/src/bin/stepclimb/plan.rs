@@ -78,6 +78,7 @@ fn plan_json(plan: &Plan) -> Value {
     json!({
         "status": plan.status.as_str(),
         "solver_status": plan.solver_status.as_str(),
+        "start": plan.start.as_str(),
         "objective": plan.objective,
         "solve_time_s": plan.solve_time_s,
         "nodes": plan.nodes,
@@ -162,19 +163,20 @@ fn run_closed_loop(a: &PlanArgs, p: &Params, name: &str) -> Result<ExitCode, Str
             .map(|s| {
                 json!({"k": s.k, "t": s.t, "x": s.state.x, "z": s.state.z, "vx": s.state.vx, "vz": s.state.vz,
                        "ux": s.ux, "uz": s.uz, "m": s.m, "observed": s.observed, "status": s.status.as_str(),
-                       "objective": s.objective, "solve_time_s": s.solve_time_s, "nodes": s.nodes})
+                       "objective": s.objective, "solve_time_s": s.solve_time_s, "nodes": s.nodes,
+                       "start": s.start.as_str()})
             })
             .collect();
         let v = json!({"scenario": name, "landed": run.landed, "budget_s": budget,
                        "median_solve_time_s": median, "worst_solve_time_s": worst, "samples": samples});
         println!("{}", serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?);
     } else {
-        println!("{:>4} {:>6} {:>8} {:>8} {:>8} {:>8} {:>3} {:>16} {:>14} {:>9} {:>7}", "k", "t", "x", "z", "vx", "vz", "m", "status", "objective", "time_ms", "nodes");
+        println!("{:>4} {:>6} {:>8} {:>8} {:>8} {:>8} {:>3} {:>16} {:>14} {:>9} {:>7} {:>9}", "k", "t", "x", "z", "vx", "vz", "m", "status", "objective", "time_ms", "nodes", "start");
         for s in &run.samples {
             println!(
-                "{:4} {:6.2} {:8.4} {:8.4} {:+8.4} {:+8.4} {:3} {:>16} {:14.9} {:9.2} {:7}",
+                "{:4} {:6.2} {:8.4} {:8.4} {:+8.4} {:+8.4} {:3} {:>16} {:14.9} {:9.2} {:7} {:>9}",
                 s.k, s.t, s.state.x, s.state.z, s.state.vx, s.state.vz, s.m, s.status.as_str(), s.objective,
-                1e3 * s.solve_time_s, s.nodes
+                1e3 * s.solve_time_s, s.nodes, s.start.as_str()
             );
         }
         println!(
@@ -217,6 +219,7 @@ fn first_plan(planner: &Planner) -> Plan {
         solve_time_s: 0.0,
         nodes: 0,
         solver_status: solver::miqp::MiqpStatus::Optimal,
+        start: solver::miqp::StartOutcome::NotGiven,
     }
 }
 
