@@ -4,6 +4,7 @@ SCIP and DAQP's branch and bound on MPS files with integer markers (the planner'
 exported problems). See README.md in this folder.
 
     python3 benches/peers/miqp_peers.py [FILES_OR_DIRS ...] [--repeat K] [--json]
+    python3 benches/peers/miqp_peers.py --warm example1|experiment [--solvers ours,cplex]
 
 The module also holds what miqp_validate.py and test_miqp_peers.py share: the MIQP
 reader (qps_reader plus integer markers), the MPS writer, the condensing for DAQP, the
@@ -767,6 +768,146 @@ def summarize(instances: list[dict], solvers: list[str]) -> dict[str, dict]:
 
 
 # ----------------------------------------------------------------------------------
+# Warm mode: our warm-started closed loop against cold peers on its own problems
+# ----------------------------------------------------------------------------------
+
+WARM_SCENARIOS = ("example1", "experiment")
+# The planner's statuses (PlanStatus) in the harness's words.
+_PLAN_STATUS = {"optimal": OPTIMAL, "incumbent": TIME_LIMIT, "fallback_shifted": OTHER}
+
+
+def warm_loop(binary: str, scenario: str, repeat: int, folder: Path) -> list[dict]:
+    """Run `stepclimb plan --closed-loop` `repeat` times (the first exports every
+    problem to `folder`). Per sample: status, objective, nodes, start outcome and the
+    median solve time. The loop is deterministic, so every run must plan the same
+    samples; a run that does not is an error."""
+    runs = []
+    for r in range(repeat):
+        cmd = [binary, "plan", "--scenario", scenario, "--closed-loop", "--budget", "1e9",
+               "--json"]
+        if r == 0:
+            cmd += ["--export-mps", str(folder)]
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
+        try:
+            runs.append(json.loads(out.stdout)["samples"])
+        except (ValueError, KeyError, TypeError) as e:
+            tail = (out.stderr or out.stdout).strip()[-300:]
+            raise RuntimeError(f"{' '.join(cmd)}: exit {out.returncode}, no closed-loop "
+                               f"JSON ({e}): {tail}") from None
+    first = runs[0]
+    for other in runs[1:]:
+        same = len(other) == len(first) and all(
+            a["nodes"] == b["nodes"] and a["objective"] == b["objective"]
+            for a, b in zip(first, other))
+        if not same:
+            raise RuntimeError("two runs of the closed loop planned different samples")
+    samples = []
+    for i, s in enumerate(first):
+        times = [run[i]["solve_time_s"] for run in runs]
+        samples.append({"k": s["k"], "status": _PLAN_STATUS.get(s["status"], OTHER),
+                        "objective": s["objective"], "nodes": s["nodes"],
+                        "start": s.get("start"), "times_s": times,
+                        "time_s": statistics.median(times)})
+    return samples
+
+
+def _warm_ratio(warm: dict, peer: dict) -> float | None:
+    """Our warm time over the peer's cold time, when both proved optimality."""
+    if warm["status"] != OPTIMAL or peer["status"] != OPTIMAL or not peer["time_s"]:
+        return None
+    return warm["time_s"] / peer["time_s"]
+
+
+def warm_summary(samples: list[dict], peers: list[str]) -> dict[str, dict]:
+    """Per peer: per-sample ratios warm/peer (median, worst, best) over the samples
+    both solved to optimality, the ratio of the medians and of the worst samples, and
+    how many warm objectives agree with CPLEX."""
+    out = {}
+    for s in peers:
+        both = [r for r in samples if _warm_ratio(r["warm"], r["solvers"][s]) is not None]
+        rs = [_warm_ratio(r["warm"], r["solvers"][s]) for r in both]
+        warm_t = [r["warm"]["time_s"] for r in both]
+        peer_t = [r["solvers"][s]["time_s"] for r in both]
+        out[s] = {"ratios": len(rs),
+                  "median_ratio": statistics.median(rs) if rs else None,
+                  "worst_ratio": max(rs) if rs else None,
+                  "best_ratio": min(rs) if rs else None,
+                  "median_time_warm_s": statistics.median(warm_t) if rs else None,
+                  "median_time_peer_s": statistics.median(peer_t) if rs else None,
+                  "worst_time_warm_s": max(warm_t) if rs else None,
+                  "worst_time_peer_s": max(peer_t) if rs else None}
+    ag = [r["warm"]["agrees_cplex"] for r in samples if r["warm"]["agrees_cplex"] is not None]
+    out["warm"] = {"agree_cplex": sum(1 for v in ag if v), "compared_cplex": len(ag),
+                   "starts_used": sum(1 for r in samples if r["warm"]["start"] == "used"),
+                   "samples": len(samples)}
+    return out
+
+
+def run_warm(a, solvers: list[str], vers: dict) -> int:
+    import tempfile
+    peers = [s for s in solvers if s != "ours"]
+    with tempfile.TemporaryDirectory(prefix=f"warm_{a.warm}_") as tmp:
+        try:
+            loop = warm_loop(a.bin, a.warm, a.repeat, Path(tmp))
+        except (RuntimeError, OSError, subprocess.SubprocessError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        rows = []
+        for k, w in enumerate(loop, 1):
+            f = Path(tmp) / f"{a.warm}_k{w['k']:04d}.mps"
+            try:
+                m = read_miqp(f)
+            except (OSError, QpsError) as e:
+                print(f"error: cannot read {f}: {e}", file=sys.stderr)
+                return 2
+            cold = judge(m, solve_all(str(f), m, solvers, a))
+            ref = cold.get("cplex")
+            w["rel_diff_cplex"] = rel_diff(w["objective"], ref["objective"]) if ref and \
+                ref["status"] == OPTIMAL and w["status"] == OPTIMAL else None
+            w["agrees_cplex"] = agrees(w, ref)
+            rows.append({"file": f.name, "k": w["k"], "n": m.qp.n, "m": m.qp.m,
+                         "integers": m.n_int, "warm": w, "solvers": cold})
+            print(f"  [{k}/{len(loop)}] {f.name}: warm:{w['status']} " + " ".join(
+                f"{s}:{cold[s]['status']}" for s in solvers), file=sys.stderr, flush=True)
+    summ = warm_summary(rows, peers)
+    if a.json:
+        print(json.dumps({"warm_scenario": a.warm, "versions": vers,
+                          "settings": {"repeat": a.repeat, "time_limit_s": a.time_limit,
+                                       "bin": a.bin, "threads": 1},
+                          "samples": rows, "summary": summ}, indent=1, default=_jsonable))
+        return 0
+    print("solvers: " + ", ".join(f"{s} {vers[s]}" for s in solvers))
+    if not a.summary_only:
+        head = " ".join(f"{s + '_ms':>10s}" for s in solvers)
+        ratios = " ".join(f"{'warm/' + s:>12s}" for s in peers)
+        print(f"\n{'k':>4s} {'start':>9s} {'warm_ms':>9s} {'nodes':>6s} {head} {ratios} "
+              f"{'rel_diff_cplex':>14s}")
+        for r in rows:
+            w, cold = r["warm"], r["solvers"]
+            ms = [None if cold[s]["time_s"] is None else 1e3 * cold[s]["time_s"]
+                  for s in solvers]
+            ts = " ".join(f"{_num(t, '.2f'):>10s}" for t in ms)
+            rs = " ".join(f"{_num(_warm_ratio(w, cold[s]), '.3f'):>12s}" for s in peers)
+            print(f"{r['k']:4d} {str(w['start']):>9s} {1e3 * w['time_s']:9.2f} {w['nodes']:6d} "
+                  f"{ts} {rs} {_num(w['rel_diff_cplex'], '.2e'):>14s}")
+    wa = summ["warm"]
+    print(f"\nwarm closed loop of {a.warm}: {wa['samples']} samples, start used on "
+          f"{wa['starts_used']}; objective agrees with cplex on {wa['agree_cplex']}/"
+          f"{wa['compared_cplex']}; ratio = our warm sample time / the peer's cold time")
+    for s in peers:
+        d = summ[s]
+        if not d["ratios"]:
+            print(f"  {s:7s} no ratio")
+            continue
+        print(f"  {s:7s} per sample: median {d['median_ratio']:.3f}, worst "
+              f"{d['worst_ratio']:.3f}, best {d['best_ratio']:.3f} over {d['ratios']}; "
+              f"median time {1e3 * d['median_time_warm_s']:.2f} vs "
+              f"{1e3 * d['median_time_peer_s']:.2f} ms, worst sample "
+              f"{1e3 * d['worst_time_warm_s']:.2f} vs {1e3 * d['worst_time_peer_s']:.2f} ms")
+    return 0
+
+
+# ----------------------------------------------------------------------------------
 # Command line
 # ----------------------------------------------------------------------------------
 
@@ -868,15 +1009,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object instead "
                     "of the tables")
     ap.add_argument("--summary-only", action="store_true", help="no per-instance tables")
-    ap.add_argument("--warm", metavar="DIR", help="warm-start mode (not available: "
-                    "see README)")
+    ap.add_argument("--warm", metavar="SCENARIO", help="warm mode: run the planner's "
+                    "warm-started closed loop on SCENARIO (" + "|".join(WARM_SCENARIOS) +
+                    ") --repeat times, then solve each of its problems cold with the "
+                    "solvers; no paths")
     a = ap.parse_args(argv)
-    if a.warm:
-        print("error: --warm is not available: `stepclimb solve` solves one file from "
-              "cold and has no option to give it a previous solution or working set, so "
-              "a warm-started closed-loop sequence cannot be timed through it. The "
-              "planner's own warm-started closed loop is `stepclimb plan --closed-loop`.",
-              file=sys.stderr)
+    if a.warm is not None and (a.warm not in WARM_SCENARIOS or a.paths):
+        print(f"error: --warm takes one of {', '.join(WARM_SCENARIOS)} and no paths "
+              f"(got {a.warm!r} and {a.paths})", file=sys.stderr)
         return 2
     solvers = [s.strip() for s in a.solvers.split(",") if s.strip()]
     bad = [s for s in solvers if s not in SOLVERS]
@@ -892,6 +1032,12 @@ def main(argv: list[str] | None = None) -> int:
     if a.repeat < 1 or a.time_limit <= 0:
         print("error: --repeat must be >= 1 and --time-limit > 0", file=sys.stderr)
         return 2
+    if a.warm is not None:
+        if not os.path.isfile(a.bin):
+            print(f"error: our binary {a.bin} not found; build it with `cargo build "
+                  "--release -p robot` or pass --bin", file=sys.stderr)
+            return 2
+        return run_warm(a, solvers, versions(solvers, a.bin))
     paths = a.paths
     if not paths:
         paths = [d for d in DEFAULT_DIRS if Path(d).is_dir()]

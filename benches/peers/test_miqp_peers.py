@@ -298,6 +298,33 @@ def test_validate_generator_and_checks():
     assert mv.check_one(dict(ok, max_int_violation=0.4), dict(ok, detail=""), 1e-6)
 
 
+def test_warm_mode_on_the_experiment_loop():
+    if not os.path.isfile(BIN):
+        _skip(f"our binary {BIN} not built (cargo build --release -p robot)")
+    try:
+        import cplex  # noqa: F401
+    except ImportError:
+        _skip("cplex not installed (pip install -r .ci/requirements.txt)")
+    import contextlib
+    import io
+    import json
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+        rc = mp.main(["--warm", "experiment", "--solvers", "ours,cplex", "--repeat", "1",
+                      "--bin", BIN, "--json"])
+    assert rc == 0
+    out = json.loads(buf.getvalue())
+    rows, summ = out["samples"], out["summary"]
+    assert len(rows) > 10 and [r["k"] for r in rows] == list(range(len(rows)))
+    assert all(r["warm"]["status"] == mp.OPTIMAL for r in rows)
+    # Every warm plan is CPLEX's optimum of the exported problem.
+    assert summ["warm"]["compared_cplex"] == len(rows)
+    assert summ["warm"]["agree_cplex"] == len(rows), summ["warm"]
+    assert summ["warm"]["starts_used"] >= len(rows) - 3, summ["warm"]
+    d = summ["cplex"]
+    assert d["ratios"] == len(rows) and d["best_ratio"] <= d["median_ratio"] <= d["worst_ratio"]
+
+
 def test_bad_input_fails_loudly():
     try:
         mp.collect(["/nonexistent/dir"])
@@ -312,7 +339,8 @@ def test_bad_input_fails_loudly():
     else:
         raise AssertionError("zero limit accepted")
     assert mp.parse_limits("daqp=10,scip=2.5") == {"daqp": 10.0, "scip": 2.5}
-    assert mp.main(["--warm", "/tmp", "/tmp"]) == 2
+    assert mp.main(["--warm", "/tmp"]) == 2
+    assert mp.main(["--warm", "experiment", "/tmp"]) == 2
 
 
 if __name__ == "__main__":
