@@ -210,13 +210,14 @@ fn monte_carlo(a: &SimulateArgs, k: usize) -> Result<ExitCode, String> {
                 s.spawn(move || {
                     let mut out = Vec::new();
                     for i in (t..k).step_by(threads) {
+                        if let Ok(only) = std::env::var("ONLY_CASE") { if only.parse::<usize>().unwrap() != i { continue; } }
                         let sc = mc_case(base, seed, i);
                         let r = planner(name)
                             .and_then(|p| run_with(&sc, p, |_, _| {}).map(|(s, _)| s).map_err(|e| e.to_string()));
                         // Always, on stderr: a long run stopped early still says what it did.
                         match &r {
                             Ok(s) => eprintln!(
-                                "case {i:4}: {} h {:.3} m, slip {:.2}, landed {:?} s, up {:?} s, {} collisions{}, {:.1} s wall",
+                                "case {i:4}: {} h {:.3} m, slip {:.2}, landed {:?} s, up {:?} s, {} collisions{}, {:.1} s wall, slowest solve {:.1} ms",
                                 if s.success { "ok    " } else { "FAILED" },
                                 s.true_heights.first().copied().unwrap_or(0.0),
                                 s.slip,
@@ -224,7 +225,8 @@ fn monte_carlo(a: &SimulateArgs, k: usize) -> Result<ExitCode, String> {
                                 s.body_up_s,
                                 s.collisions,
                                 if s.passed_early { ", passed the observation edge early" } else { "" },
-                                s.wall_time_s
+                                s.wall_time_s,
+                                1e3 * s.solve_time.max
                             ),
                             Err(e) => eprintln!("case {i:4}: error {e}"),
                         }
