@@ -3,7 +3,11 @@
 //! * cold: setup (presolve, elimination, factorisation) and solve of the initial
 //!   plan of Example 1 and of the experiment;
 //! * warm: one closed-loop sample, re-planned from the previous sample's plan
-//!   (shifted start, hot relaxation), as the receding horizon runs it.
+//!   (shifted start, hot relaxation), as the receding horizon runs it;
+//! * closed loop: every sample of the ideal closed loop in order, with one planner
+//!   (the time per iteration divided by the sample count, printed once, is the mean
+//!   per-sample time; the samples' median and worst are in
+//!   `benches/peers/miqp_peers.py --warm`).
 //!
 //! One thread only: the solver does not split its tree (see `solver::miqp`). The peer
 //! comparison (CPLEX, Gurobi, SCIP, DAQP) is `benches/peers/miqp_peers.py`.
@@ -58,5 +62,32 @@ fn warm(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, cold, warm);
+/// The whole closed loop: each iteration re-plans every sample of a recorded run,
+/// in order, from a fresh planner (sample 0 cold, the rest warm).
+fn whole_loop(c: &mut Criterion) {
+    let mut g = c.benchmark_group("mpc_closed_loop");
+    g.sample_size(10);
+    for (name, params) in scenarios() {
+        let run = closed_loop(&params, f64::INFINITY, 400, |_, _| {}).expect("closed loop runs");
+        let est = params.scenario.estimate;
+        let fresh = Planner::new(params.clone()).unwrap();
+        eprintln!("mpc_closed_loop/{name}: {} samples per iteration", run.samples.len());
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || fresh.clone(),
+                |mut p| {
+                    let mut sum = 0.0;
+                    for s in &run.samples {
+                        sum += p.plan(s.state, s.m, est, f64::INFINITY).unwrap().objective;
+                    }
+                    black_box(sum)
+                },
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, cold, warm, whole_loop);
 criterion_main!(benches);
