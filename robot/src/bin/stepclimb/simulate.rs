@@ -210,7 +210,6 @@ fn monte_carlo(a: &SimulateArgs, k: usize) -> Result<ExitCode, String> {
                 s.spawn(move || {
                     let mut out = Vec::new();
                     for i in (t..k).step_by(threads) {
-                        if let Ok(only) = std::env::var("ONLY_CASE") { if only.parse::<usize>().unwrap() != i { continue; } }
                         let sc = mc_case(base, seed, i);
                         let r = planner(name)
                             .and_then(|p| run_with(&sc, p, |_, _| {}).map(|(s, _)| s).map_err(|e| e.to_string()));
