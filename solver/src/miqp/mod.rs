@@ -469,12 +469,11 @@ impl MiqpSolver {
         self.cutoff = f64::INFINITY;
         self.reg_eps = self.settings.binary_regularization * self.reg_scale;
         // Pseudo-costs start afresh unless the caller says how the integers moved:
-        // kept in place on the planner's Example 1 loop (whose plan moves one stage a
-        // sample) they misled the branching (samples 8–10: 10 349, 5 159 and 5 375
-        // nodes, against 141, 203 and 142 afresh).
-        // Carried in full, the planner's simulated climbs got slower on three of
-        // six scenarios (stale gains steered the search); halved, all six got
-        // faster than afresh.
+        // kept in place on the planner's Example 1 loop (whose plan moves one stage
+        // a sample) they misled the branching (1 823 nodes over the loop, against
+        // 441 afresh). Shifted but carried in full, the simulated climbs of three
+        // of the six built-in scenarios got slower than afresh (stale gains steered
+        // the search); shifted and halved, all six got faster.
         let shift = self.pc_carry.take().map_or(self.pc_sum.len(), |s| s.saturating_mul(2));
         let len = self.pc_sum.len();
         for t in 0..len {
