@@ -93,6 +93,26 @@ proptest! {
         prop_assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()));
     }
 
+    /// The dual objective bounds the optimum from below at every stop of the dual
+    /// method, not only at its end (branch and bound relies on that for nodes whose
+    /// primal point is rejected), and meets the objective at the optimum.
+    #[test]
+    fn dual_objective_is_a_lower_bound(seed in any::<u64>(), n in 1usize..25, m in 0usize..30, stop in 1usize..12) {
+        let pl = planted::feasible(seed, n, m, n);
+        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+        let full = s.solve().clone();
+        prop_assert_eq!(full.status, Status::Optimal);
+        prop_assert!((full.dual_objective - full.objective).abs() <= 1e-7 * (1.0 + full.objective.abs()),
+            "dual objective {} vs objective {}", full.dual_objective, full.objective);
+        let early = Settings::builder().max_iter(stop).build().unwrap();
+        let mut s = QpSolver::new(&pl.problem, early).unwrap();
+        let cut = s.solve();
+        if cut.dual_objective.is_finite() {
+            prop_assert!(cut.dual_objective <= pl.objective + 1e-8 * (1.0 + pl.objective.abs()),
+                "stopped after {} iterations ({}): dual objective {} above the optimum {}",
+                cut.iterations, cut.status, cut.dual_objective, pl.objective);
+        }
+    }
 }
 
 proptest! {

@@ -155,8 +155,9 @@ impl MiqpSolver {
                 Some(c)
             }
             NodeQp::Pruned | NodeQp::Infeasible => None,
-            // Unknown: no information, and no fixing.
-            NodeQp::Unbounded | NodeQp::Failed => Some(obj),
+            // Unknown: no information but what a failure's multipliers bound.
+            NodeQp::Unbounded => Some(obj),
+            NodeQp::Failed(b) => Some(obj.max(b)),
         };
         // A new incumbent can also cut off the probe's sibling later; that is found
         // when it is solved.

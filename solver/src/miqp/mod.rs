@@ -98,8 +98,9 @@ enum NodeQp {
     Pruned,
     Infeasible,
     Unbounded,
-    /// Not solved even from a cold start.
-    Failed,
+    /// Not solved even from a cold start; the best valid lower bound the attempts'
+    /// multipliers gave (−inf without one).
+    Failed(f64),
 }
 
 /// What branching decided at a node.
@@ -556,24 +557,27 @@ impl MiqpSolver {
                 current = None;
                 continue;
             }
-            let obj = match self.solve_relaxation(clock) {
+            let solved = self.solve_relaxation(clock);
+            let obj = match solved {
                 NodeQp::Solved(obj) => obj,
                 NodeQp::Pruned | NodeQp::Infeasible => {
                     current = None;
                     continue;
                 }
                 NodeQp::Unbounded if cur.depth == 0 => return MiqpStatus::Unbounded,
-                NodeQp::Unbounded | NodeQp::Failed => {
-                    // No bound and no point: split on the first free integer with the
-                    // parent's bound. Fixing more integers usually makes the QP easy
-                    // (or propagation proves it infeasible); a leaf that still fails
-                    // stays unresolved and the result says so.
+                NodeQp::Unbounded | NodeQp::Failed(_) => {
+                    // No point: split on the first free integer with the parent's
+                    // bound, or the failure's own where its multipliers gave one.
+                    // Fixing more integers usually makes the QP easy (or propagation
+                    // proves it infeasible); a leaf that still fails stays unresolved
+                    // and the result says so.
                     let free = self.qcol.iter().position(|&c| self.node_lb[c] < self.node_ub[c]);
                     match free {
                         Some(k) => {
                             let j = self.qcol[k];
                             let value = if self.node_lb[j].is_finite() { self.node_lb[j] + 0.5 } else { self.node_ub[j] - 0.5 };
-                            match self.branch(cur, k, value, cur.bound) {
+                            let bound = if let NodeQp::Failed(b) = solved { cur.bound.max(b) } else { cur.bound };
+                            match self.branch(cur, k, value, bound) {
                                 Some(child) => current = Some(child),
                                 None => {
                                     self.sol.bound = cur.bound.min(self.pool.best_bound());

@@ -325,6 +325,12 @@ impl MiqpSolver {
         let level = self.prune_level();
         let cut = if level.is_finite() { Some(level - self.obj_shift) } else { None };
         let base_eps = self.reg_eps;
+        // A failed attempt whose multipliers are dual feasible still bounds the node
+        // (its primal point was rejected, typically a dependent row that sat out by
+        // a gap too small for a Farkas certificate). Without it such a node took
+        // its parent's bound and was split down to its leaves: 1 292 nodes and
+        // 196 ms on the worst sample of the simulated Monte Carlo.
+        let mut failed_bound = f64::NEG_INFINITY;
         for attempt in 0..3 {
             if attempt == 2 && !self.set_regularization(base_eps * 100.0) {
                 break;
@@ -335,6 +341,10 @@ impl MiqpSolver {
             self.sol.qp_iterations += sol.iterations;
             let status = sol.status;
             let objective = sol.objective;
+            let dual_objective = sol.dual_objective;
+            if matches!(status, Status::MaxIterations | Status::TimeLimit | Status::NumericalError) && dual_objective.is_finite() {
+                failed_bound = failed_bound.max(dual_objective + self.obj_shift + self.regularisation_lift());
+            }
             if attempt == 2 {
                 // The bound just computed is valid whatever the weight; the rest of
                 // the search goes back to the setting (which prunes better).
@@ -365,7 +375,10 @@ impl MiqpSolver {
                 }
             }
         }
-        NodeQp::Failed
+        if failed_bound >= level {
+            return NodeQp::Pruned;
+        }
+        NodeQp::Failed(failed_bound)
     }
 
     /// How far the true relaxation's optimum lies above the regularised one at the

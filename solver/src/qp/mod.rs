@@ -356,6 +356,7 @@ impl QpSolver {
                 y: vec![0.0; m],
                 z: vec![0.0; n],
                 objective: f64::NAN,
+                dual_objective: f64::NAN,
                 iterations: 0,
                 solve_time_s: 0.0,
                 prim_res: f64::NAN,
@@ -1522,17 +1523,16 @@ impl QpSolver {
         sol.prim_res = prim.max(0.0);
         sol.comp_res = comp;
         sol.objective = objective;
+        let ax_norm = self.ws.tmp_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let x_norm = sol.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let q_norm = orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let pscale = 1.0f64.max(ax_norm).max(x_norm);
+        let dscale = 1.0f64.max(px_norm).max(aty_norm).max(q_norm);
+        let dual_ok = sol.dual_res <= ACCEPT_TOL * dscale && objective.is_finite();
+        sol.dual_objective = if dual_ok { lagrangian_dual(orig, sol, &self.ws.tmp_m) } else { f64::NAN };
         // Never call a point optimal that the original data do not confirm.
-        if sol.status == Status::Optimal {
-            let ax_norm = self.ws.tmp_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let x_norm = sol.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let q_norm = orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let pscale = 1.0f64.max(ax_norm).max(x_norm);
-            let dscale = 1.0f64.max(px_norm).max(aty_norm).max(q_norm);
-            let ok = sol.prim_res <= ACCEPT_TOL * pscale && sol.dual_res <= ACCEPT_TOL * dscale && sol.objective.is_finite();
-            if !ok {
-                sol.status = Status::NumericalError;
-            }
+        if sol.status == Status::Optimal && !(dual_ok && sol.prim_res <= ACCEPT_TOL * pscale) {
+            sol.status = Status::NumericalError;
         }
         // An infeasible problem drives the multipliers of a dual method to infinity;
         // when the iterations end without a verdict, the multipliers may already be
@@ -1541,6 +1541,26 @@ impl QpSolver {
             sol.status = Status::PrimalInfeasible;
         }
     }
+}
+
+/// The Lagrangian dual function at (y, z) for the point x that (dual residual about
+/// zero) minimises the Lagrangian: `f(x) + Σ y_i (a_i x − b_i) + Σ z_j (x_j − c_j)`,
+/// with b_i = u_i where y_i > 0 and l_i where y_i < 0 (c_j likewise from z). NaN if
+/// a multiplier sits on an infinite bound. `ax` holds A x.
+fn lagrangian_dual(p: &QpProblem, sol: &Solution, ax: &[f64]) -> f64 {
+    let side = |m: f64, lo: f64, hi: f64| if m > 0.0 { hi } else { lo };
+    let mut g = sol.objective;
+    for (i, &y) in sol.y.iter().enumerate() {
+        if y != 0.0 {
+            g += y * (ax[i] - side(y, p.l[i], p.u[i]));
+        }
+    }
+    for (j, &z) in sol.z.iter().enumerate() {
+        if z != 0.0 {
+            g += z * (sol.x[j] - side(z, p.lb[j], p.ub[j]));
+        }
+    }
+    if g.is_finite() { g } else { f64::NAN }
 }
 
 /// Whether (y, z) proves `l ≤ Ax ≤ u, lb ≤ x ≤ ub` infeasible: `Aᵀy + z ≈ 0` while the
