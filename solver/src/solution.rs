@@ -64,7 +64,8 @@ pub struct Solution {
     /// The Lagrangian dual function at the final multipliers, a lower bound on the
     /// optimum whatever the status, when they are dual feasible (`dual_res` within
     /// the acceptance tolerance, signs consistent with finite bounds); NaN
-    /// otherwise. Equal to `objective` at an optimum, up to `comp_res`. Branch and
+    /// otherwise, and not computed (NaN) for `cutoff` and the infeasibility
+    /// statuses. Equal to `objective` at an optimum, up to `comp_res`. Branch and
     /// bound keeps it as the bound of a node whose primal point was rejected.
     pub dual_objective: f64,
     /// Active-set iterations over all proximal rounds.

@@ -1523,16 +1523,24 @@ impl QpSolver {
         sol.prim_res = prim.max(0.0);
         sol.comp_res = comp;
         sol.objective = objective;
-        let ax_norm = self.ws.tmp_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let x_norm = sol.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let q_norm = orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let pscale = 1.0f64.max(ax_norm).max(x_norm);
-        let dscale = 1.0f64.max(px_norm).max(aty_norm).max(q_norm);
-        let dual_ok = sol.dual_res <= ACCEPT_TOL * dscale && objective.is_finite();
-        sol.dual_objective = if dual_ok { lagrangian_dual(orig, sol, &self.ws.tmp_m) } else { f64::NAN };
-        // Never call a point optimal that the original data do not confirm.
-        if sol.status == Status::Optimal && !(dual_ok && sol.prim_res <= ACCEPT_TOL * pscale) {
-            sol.status = Status::NumericalError;
+        sol.dual_objective = f64::NAN;
+        // The acceptance test and the dual objective, where anyone reads them (node
+        // QPs cut off by the dual bound skip them: they are most of the solves
+        // inside branch and bound, and this costs O(m + n)).
+        if matches!(sol.status, Status::Optimal | Status::MaxIterations | Status::TimeLimit | Status::NumericalError) {
+            let ax_norm = self.ws.tmp_m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let x_norm = sol.x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let q_norm = orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let pscale = 1.0f64.max(ax_norm).max(x_norm);
+            let dscale = 1.0f64.max(px_norm).max(aty_norm).max(q_norm);
+            let dual_ok = sol.dual_res <= ACCEPT_TOL * dscale && objective.is_finite();
+            if dual_ok {
+                sol.dual_objective = lagrangian_dual(orig, sol, &self.ws.tmp_m);
+            }
+            // Never call a point optimal that the original data do not confirm.
+            if sol.status == Status::Optimal && !(dual_ok && sol.prim_res <= ACCEPT_TOL * pscale) {
+                sol.status = Status::NumericalError;
+            }
         }
         // An infeasible problem drives the multipliers of a dual method to infinity;
         // when the iterations end without a verdict, the multipliers may already be
