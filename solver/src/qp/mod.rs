@@ -485,13 +485,13 @@ impl QpSolver {
         }
     }
 
-    /// Constraint i's column of G against the working set: `hc` = H⁻¹c_i,
-    /// `g[t]` = c_{w_t}ᵀ H⁻¹ c_i; returns c_iᵀ H⁻¹ c_i. The bound of a column that
-    /// P̄ couples to nothing (branch and bound's binaries) takes a shortcut: H⁻¹c_i
-    /// is a multiple of e_j, so each entry is one coefficient of a member.
+    /// Constraint i's column of G against the working set: `g[t]` = c_{w_t}ᵀ H⁻¹ c_i;
+    /// returns c_iᵀ H⁻¹ c_i (`hc` is scratch). The bound of a column that P̄ couples
+    /// to nothing (branch and bound's binaries) takes a shortcut: H⁻¹c_i is a
+    /// multiple of e_j, so each entry is one coefficient of a member, and H⁻¹c_i
+    /// itself is never formed.
     fn gram_column(&mut self, i: usize) -> f64 {
         let m = self.m;
-        Self::hinv_c(&self.hinv, &self.a, m, i, &mut self.ws.hc);
         let k = self.ws.w.len();
         if i >= m {
             if let Some(h) = self.hinv.uncoupled_inverse(i - m) {
@@ -503,6 +503,7 @@ impl QpSolver {
                 return h;
             }
         }
+        Self::hinv_c(&self.hinv, &self.a, m, i, &mut self.ws.hc);
         for t in 0..k {
             self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
         }
