@@ -72,6 +72,17 @@ proptest! {
         check(seed, nc, nb, rows, s)?;
     }
 
+    /// Strong-branching probes stopped by their iteration limit score, and may fix
+    /// a variable, by their dual bound so far: a bound that overstated the child
+    /// would prune optima.
+    #[test]
+    fn matches_enumeration_with_capped_probes(
+        seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=10, rows in 0usize..8, cap in 1usize..4,
+    ) {
+        let s = MiqpSettings::builder().strong_max_iter(cap).build().unwrap();
+        check(seed, nc, nb, rows, s)?;
+    }
+
     #[test]
     fn a_feasible_start_is_used(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=8, rows in 0usize..8) {
         let prob = random_miqp(seed, nc, nb, rows);

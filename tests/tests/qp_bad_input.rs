@@ -95,6 +95,25 @@ fn invalid_settings() {
 }
 
 #[test]
+fn invalid_miqp_settings() {
+    use solver::miqp::MiqpSettings;
+    let name_of = |r: Result<MiqpSettings, Error>| match r {
+        Err(Error::InvalidSetting { name, .. }) => name,
+        other => panic!("expected InvalidSetting, got {other:?}"),
+    };
+    assert_eq!(name_of(MiqpSettings::builder().strong_max_iter(0).build()), "strong_max_iter");
+    assert_eq!(name_of(MiqpSettings::builder().node_limit(0).build()), "node_limit");
+    assert_eq!(name_of(MiqpSettings::builder().rel_gap(f64::NAN).build()), "rel_gap");
+    assert_eq!(name_of(MiqpSettings::builder().int_tol(0.5).build()), "int_tol");
+    assert_eq!(name_of(MiqpSettings::builder().max_open_nodes(1).build()), "max_open_nodes");
+    assert_eq!(name_of(MiqpSettings::builder().binary_regularization(-1.0).build()), "binary_regularization");
+    assert!(MiqpSettings::builder().strong_max_iter(1).build().is_ok());
+    let mut s = QpSolver::new(&small(), Settings::default()).unwrap();
+    assert!(matches!(s.set_max_iter(0), Err(Error::InvalidSetting { name: "max_iter", .. })));
+    assert!(s.set_max_iter(1).is_ok());
+}
+
+#[test]
 fn bad_updates_are_refused_and_leave_the_solver_usable() {
     let mut s = QpSolver::new(&small(), Settings::default()).unwrap();
     assert!(matches!(s.update_q(&[1.0]), Err(Error::DimensionMismatch { .. })));

@@ -142,7 +142,12 @@ impl MiqpSolver {
         }
         self.qp.restore_warm_state(&self.warm_node);
         self.sol.stats.strong_probes += 1;
-        let r = self.solve_relaxation(clock);
+        // A probe that stalls is mostly a degenerate infeasible child: after the
+        // capped first attempt it goes straight to the better-conditioned retry.
+        let node_cap = self.qp.settings().max_iter;
+        let _ = self.qp.set_max_iter(self.settings.strong_max_iter.min(node_cap));
+        let r = self.solve_relaxation_retrying(clock, false);
+        let _ = self.qp.set_max_iter(node_cap);
         let out = match r {
             NodeQp::Solved(c) => {
                 let frac = if up { libm::ceil(v) - v } else { v - libm::floor(v) };

@@ -322,6 +322,12 @@ impl MiqpSolver {
     /// Solve the QP of the current bounds with the cutoff; retry cold on failure.
     /// Objectives are in the original problem's units.
     pub(super) fn solve_relaxation(&mut self, clock: &dyn Clock) -> NodeQp {
+        self.solve_relaxation_retrying(clock, true)
+    }
+
+    /// [`Self::solve_relaxation`]; `cold_retry` false skips its second attempt (the
+    /// same QP from cold) and goes straight to the larger regularisation.
+    pub(super) fn solve_relaxation_retrying(&mut self, clock: &dyn Clock, cold_retry: bool) -> NodeQp {
         let level = self.prune_level();
         let cut = if level.is_finite() { Some(level - self.obj_shift) } else { None };
         let base_eps = self.reg_eps;
@@ -332,6 +338,9 @@ impl MiqpSolver {
         // 196 ms on the worst sample of the simulated Monte Carlo.
         let mut failed_bound = f64::NEG_INFINITY;
         for attempt in 0..3 {
+            if attempt == 1 && !cold_retry {
+                continue;
+            }
             if attempt == 2 && !self.set_regularization(base_eps * 100.0) {
                 break;
             }
@@ -369,7 +378,7 @@ impl MiqpSolver {
                 Status::PrimalInfeasible => return NodeQp::Infeasible,
                 Status::DualInfeasible => return NodeQp::Unbounded,
                 Status::MaxIterations | Status::TimeLimit | Status::NumericalError => {
-                    if attempt == 0 {
+                    if attempt == 0 && cold_retry {
                         self.qp.reset_warm_start();
                     }
                 }

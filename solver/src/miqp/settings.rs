@@ -61,6 +61,15 @@ pub struct MiqpSettings {
     /// experiment's 76, and took Example 1's closed loop from 1.81 s to 1.41 s;
     /// 16 needed fewer nodes on Example 1 but more time on both cold sets.
     pub strong_candidates: usize,
+    /// Iteration limit of each attempt of a strong-branching probe's QP. A probe
+    /// that reaches it skips the cold retry and goes to the better-conditioned one;
+    /// if that fails too it scores with its dual bound so far (a dual method's
+    /// iterates bound the child from below). Default `150`: on the planner's closed
+    /// loops (Example 1 and experiment) no probe that converged took more than 52
+    /// iterations, while one infeasible probe of Example 1's first sample
+    /// (degenerate, no Farkas certificate) took 1 141 over three attempts. With the
+    /// cap that sample's cold solve went from 23–24 to 14–15 ms, same 15 nodes.
+    pub strong_max_iter: usize,
     /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
     /// of width one (binaries), relative to the largest diagonal of P. The
     /// term is zero at both integer values and ≤ 0 between them, so the optimum is
@@ -98,6 +107,7 @@ impl Default for MiqpSettings {
             rounding: true,
             reliability: 1,
             strong_candidates: 12,
+            strong_max_iter: 150,
             binary_regularization: 1e-6,
         }
     }
@@ -125,6 +135,9 @@ impl MiqpSettings {
         }
         if !(self.int_tol > 0.0 && self.int_tol < 0.5) {
             return bad("int_tol", "must be in (0, 0.5)");
+        }
+        if self.strong_max_iter == 0 {
+            return bad("strong_max_iter", "must be at least 1");
         }
         if self.max_open_nodes < 2 {
             return bad("max_open_nodes", "must be at least 2");
@@ -158,7 +171,7 @@ macro_rules! setters {
 setters! {
     qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
     max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, reliability: u32,
-    strong_candidates: usize, binary_regularization: f64,
+    strong_candidates: usize, strong_max_iter: usize, binary_regularization: f64,
 }
 
 impl MiqpSettingsBuilder {

@@ -374,6 +374,16 @@ impl QpSolver {
         &self.settings
     }
 
+    /// Change the iteration limit of later solves (at least 1); data, factors and
+    /// warm start stay. Branch and bound gives strong-branching probes a tighter one.
+    pub fn set_max_iter(&mut self, max_iter: usize) -> Result<(), Error> {
+        if max_iter == 0 {
+            return Err(Error::InvalidSetting { name: "max_iter", reason: "must be at least 1" });
+        }
+        self.settings.max_iter = max_iter;
+        Ok(())
+    }
+
     /// The problem as given (unscaled), with any updates applied.
     pub fn problem(&self) -> &QpProblem {
         &self.orig

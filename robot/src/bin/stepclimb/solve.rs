@@ -43,6 +43,9 @@ pub struct SolveArgs {
     /// Branch and bound: most candidates probed by strong branching at a node.
     #[arg(long)]
     pub strong_candidates: Option<usize>,
+    /// Branch and bound: iteration limit of one strong-branching probe.
+    #[arg(long)]
+    pub strong_max_iter: Option<usize>,
     /// Branch and bound: switch off the equality elimination.
     #[arg(long)]
     pub no_elimination: bool,
@@ -144,6 +147,9 @@ fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
     }
     if let Some(k) = a.strong_candidates {
         b = b.strong_candidates(k);
+    }
+    if let Some(k) = a.strong_max_iter {
+        b = b.strong_max_iter(k);
     }
     if let Some(e) = a.binary_regularization {
         b = b.binary_regularization(e);
