@@ -86,25 +86,31 @@ impl MiqpSolver {
                     self.qp.save_warm_state(&mut self.warm_node);
                     saved = true;
                 }
-                let d = self.probe(k, false, v, obj, clock, t0);
-                let u = self.probe(k, true, v, obj, clock, t0);
-                match (d, u) {
-                    (None, None) => {
-                        self.restore_node();
-                        return Decision::Prune;
+                // First the child without the incumbent's value: with a good
+                // incumbent it is the one most often cut off, and then the other
+                // probe is not needed (the node, re-solved as that child, is it).
+                let first_up = self.sol.has_incumbent && self.sol.x[self.ints[k]] <= libm::floor(v);
+                let first = self.probe(k, first_up, v, obj, clock, t0);
+                let second = if first.is_some() { self.probe(k, !first_up, v, obj, clock, t0) } else { None };
+                match (first, second) {
+                    (Some(a), Some(b)) => {
+                        if first_up { (b - obj, a - obj) } else { (a - obj, b - obj) }
                     }
-                    (None, Some(_)) | (Some(_), None) => {
-                        // One child is dead: the node continues as the other one.
-                        if d.is_none() {
+                    _ => {
+                        // One child is dead: the node continues as the other one
+                        // (and is pruned when re-solved if that one is dead too).
+                        let keep_up = if first.is_none() { !first_up } else { first_up };
+                        if keep_up {
                             self.node_lb[j] = libm::ceil(v);
                         } else {
                             self.node_ub[j] = libm::floor(v);
                         }
                         self.sol.stats.strong_fixings += 1;
                         self.restore_node();
-                        return Decision::Resolve;
+                        let frac = if keep_up { libm::ceil(v) - v } else { f };
+                        let unprobed = first.is_none().then_some(Branching { var: k, up: keep_up, frac, parent_obj: obj });
+                        return Decision::Resolve(unprobed);
                     }
-                    (Some(d), Some(u)) => (d - obj, u - obj),
                 }
             } else {
                 (self.pseudocost(k, false) * f, self.pseudocost(k, true) * (1.0 - f))

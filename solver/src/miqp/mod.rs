@@ -38,6 +38,9 @@
 //!    then up to `strong_candidates` fractional variables are probed by strong
 //!    branching (both children solved hot from a snapshot of the node). A probe
 //!    whose child is infeasible or cut off fixes the variable the other way at once.
+//!    The child without the incumbent's value is probed first: with a good
+//!    incumbent it is the one most often cut off, and the node re-solved as the
+//!    other child is that child's probe.
 //!    Pseudo-costs start afresh each solve unless the caller carries them into the
 //!    next one ([`MiqpSolver::carry_pseudocosts`]), as the planner does from sample
 //!    to sample.
@@ -106,8 +109,9 @@ enum NodeQp {
 /// What branching decided at a node.
 enum Decision {
     Branch { k: usize, value: f64 },
-    /// Strong branching fixed a variable: solve the node again.
-    Resolve,
+    /// Strong branching fixed a variable: solve the node again; with the branching
+    /// whose pseudo-cost that solve measures, when no probe did.
+    Resolve(Option<Branching>),
     /// Both children of some variable are infeasible or cut off.
     Prune,
 }
@@ -620,11 +624,11 @@ impl MiqpSolver {
                 Decision::Prune => {
                     current = None;
                 }
-                Decision::Resolve => {
+                Decision::Resolve(unprobed) => {
                     resolving = true;
                     if let Some(c) = current.as_mut() {
                         c.bound = c.bound.max(obj);
-                        c.branching = None;
+                        c.branching = unprobed;
                     }
                 }
                 Decision::Branch { k, value } => {
