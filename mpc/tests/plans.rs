@@ -43,6 +43,25 @@ fn experiment_matches_cplex() {
     initial_plan(&Params::experiment(), CPLEX_EXPERIMENT);
 }
 
+/// Example 1's first problem, solved cold: rounding the root finds nothing, the
+/// root dive finds the first incumbent, and without the dive the answer is the same.
+#[test]
+fn the_root_dive_finds_example1s_first_incumbent() {
+    use mpc::Formulation;
+    use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus};
+    let p = Params::example1();
+    let mut form = Formulation::new(&p).unwrap();
+    form.update(p.scenario.start, p.m_bar, p.scenario.estimate).unwrap();
+    for diving in [true, false] {
+        let settings = MiqpSettings::builder().diving(diving).build().unwrap();
+        let sol = MiqpSolver::new(&form.problem, settings).unwrap().solve().clone();
+        assert_eq!(sol.status, MiqpStatus::Optimal);
+        assert!((sol.objective - CPLEX_EXAMPLE1).abs() <= 1e-6 * CPLEX_EXAMPLE1, "{} vs CPLEX {CPLEX_EXAMPLE1}", sol.objective);
+        assert_eq!(sol.stats.incumbents_rounding, 0);
+        assert_eq!(sol.stats.incumbents_diving, usize::from(diving));
+    }
+}
+
 #[test]
 fn bad_budget_and_inputs_are_errors() {
     let p = Params::example1();

@@ -57,7 +57,7 @@ proptest! {
         // The binary regularisation stays: it is a reformulation that keeps the node
         // QPs definite, not a search aid (without it they take the proximal path).
         let s = MiqpSettings::builder()
-            .presolve(false).node_propagation(false).eliminate_equalities(false).rounding(false).reliability(0)
+            .presolve(false).node_propagation(false).eliminate_equalities(false).rounding(false).diving(false).reliability(0)
             .build().unwrap();
         check(seed, nc, nb, rows, s)?;
     }
@@ -80,6 +80,15 @@ proptest! {
         seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=10, rows in 0usize..8, cap in 1usize..4,
     ) {
         let s = MiqpSettings::builder().strong_max_iter(cap).build().unwrap();
+        check(seed, nc, nb, rows, s)?;
+    }
+
+    /// The root dive (here without rounding before it, so that it runs wherever
+    /// rounding finds nothing) must hand the search back the root's bounds and
+    /// warm state unchanged.
+    #[test]
+    fn matches_enumeration_after_the_root_dive(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=12, rows in 0usize..10) {
+        let s = MiqpSettings::builder().rounding(false).build().unwrap();
         check(seed, nc, nb, rows, s)?;
     }
 
@@ -176,7 +185,7 @@ fn an_infeasible_start_is_rejected_and_said_so() {
 fn node_limit_returns_incumbent_and_bound() {
     for seed in 0..100u64 {
         let prob = random_miqp(seed, 4, 12, 10);
-        let settings = MiqpSettings::builder().node_limit(3).reliability(0).rounding(false).build().unwrap();
+        let settings = MiqpSettings::builder().node_limit(3).reliability(0).rounding(false).diving(false).build().unwrap();
         let mut s = MiqpSolver::new(&prob, settings).unwrap();
         let sol = s.solve().clone();
         if sol.status != MiqpStatus::NodeLimit {

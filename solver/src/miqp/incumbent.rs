@@ -14,6 +14,7 @@ const FEAS_TOL: f64 = 1e-6;
 pub(super) enum Source {
     Start,
     Rounding,
+    Diving,
     Tree,
 }
 
@@ -41,6 +42,7 @@ impl MiqpSolver {
         match source {
             Source::Start => {}
             Source::Rounding => self.sol.stats.incumbents_rounding += 1,
+            Source::Diving => self.sol.stats.incumbents_diving += 1,
             Source::Tree => self.sol.stats.incumbents_tree += 1,
         }
         self.cutoff = obj;
@@ -113,6 +115,66 @@ impl MiqpSolver {
         }
         self.tmp_n.copy_from_slice(&self.start);
         self.fixed_integer_qp(clock, t0, Source::Start)
+    }
+
+    /// Dive from the root's relaxation when nothing else gave an incumbent: fix the
+    /// free integer nearest to an integer value to that value and re-solve (hot),
+    /// until the relaxation is integral. A child that is infeasible gets the other
+    /// value instead; when both are, the dive ends without an incumbent. At most
+    /// one round per integer, and none past the time limit. The node's bounds and
+    /// warm state are restored after.
+    pub(super) fn diving_heuristic(&mut self, clock: &dyn Clock, t0: f64) {
+        let tol = self.settings.int_tol;
+        let deadline = t0 + self.settings.time_limit;
+        self.qp.save_warm_state(&mut self.warm_node);
+        self.fix_lb.copy_from_slice(&self.node_lb);
+        self.fix_ub.copy_from_slice(&self.node_ub);
+        self.x_probe.copy_from_slice(&self.x_node);
+        for _ in 0..=self.qcol.len() {
+            if clock.now_s() > deadline {
+                break;
+            }
+            let mut pick = None;
+            let mut pick_d = f64::INFINITY;
+            for &c in &self.qcol {
+                if self.fix_lb[c] == self.fix_ub[c] {
+                    continue;
+                }
+                let v = self.x_probe[c];
+                let d = (v - libm::round(v)).abs();
+                if d > tol && d < pick_d {
+                    pick_d = d;
+                    pick = Some(c);
+                }
+            }
+            let Some(c) = pick else {
+                self.offer_incumbent_from_qp(clock, t0, Source::Diving);
+                break;
+            };
+            let v = self.x_probe[c];
+            let r = libm::round(v);
+            let (lo, hi) = (self.fix_lb[c], self.fix_ub[c]);
+            self.fix_lb[c] = r;
+            self.fix_ub[c] = r;
+            let mut solved = self.qp.update_bounds(None, None, Some(&self.fix_lb), Some(&self.fix_ub)).is_ok()
+                && matches!(self.solve_relaxation(clock), NodeQp::Solved(_));
+            if !solved {
+                let other = if v > r { r + 1.0 } else { r - 1.0 };
+                if !(other >= lo && other <= hi) {
+                    break;
+                }
+                self.fix_lb[c] = other;
+                self.fix_ub[c] = other;
+                solved = self.qp.update_bounds(None, None, Some(&self.fix_lb), Some(&self.fix_ub)).is_ok()
+                    && matches!(self.solve_relaxation(clock), NodeQp::Solved(_));
+                if !solved {
+                    break;
+                }
+            }
+            self.x_probe.copy_from_slice(&self.qp.solution().x);
+        }
+        let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
+        self.qp.restore_warm_state(&self.warm_node);
     }
 
     /// Round the root relaxation's integers and solve for the rest.

@@ -25,8 +25,12 @@
 //!    (one million nodes); with the lift they take 3–88 nodes.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
-//!    relaxation, from strong-branching probes that come out integral, and from the
-//!    tree.
+//!    relaxation, from a dive at the root when neither gave one (the integer nearest
+//!    to integral fixed, the QP re-solved hot, until integral), from
+//!    strong-branching probes that come out integral, and from the tree. Without
+//!    the root dive the cold search spent about half its time before its first
+//!    incumbent (Example 1's sample 16: 24 of 64 ms), strong branching without
+//!    cutoffs included.
 //! 4. **Search**: best bound first, with a dive from every node taken off the pool
 //!    down to a leaf. A dive's child continues hot from its parent's working set and
 //!    Gram factor, which are still in the QP solver; the sibling goes into the pool
@@ -40,7 +44,8 @@
 //!    whose child is infeasible or cut off fixes the variable the other way at once.
 //!    The child without the incumbent's value is probed first: with a good
 //!    incumbent it is the one most often cut off, and the node re-solved as the
-//!    other child is that child's probe.
+//!    other child is that child's probe. A probe's QP has its own iteration limit
+//!    ([`MiqpSettings::strong_max_iter`]).
 //!    Pseudo-costs start afresh each solve unless the caller carries them into the
 //!    next one ([`MiqpSolver::carry_pseudocosts`]), as the planner does from sample
 //!    to sample.
@@ -619,6 +624,9 @@ impl MiqpSolver {
             }
             if cur.depth == 0 && self.settings.rounding && !self.sol.has_incumbent {
                 self.rounding_heuristic(clock, t0);
+            }
+            if cur.depth == 0 && self.settings.diving && !self.sol.has_incumbent {
+                self.diving_heuristic(clock, t0);
             }
             match self.decide(obj, clock, t0) {
                 Decision::Prune => {

@@ -94,6 +94,8 @@ pub struct MiqpStats {
     /// Incumbents found, by source.
     pub incumbents_start: usize,
     pub incumbents_rounding: usize,
+    /// Incumbents from the diving heuristic at the root.
+    pub incumbents_diving: usize,
     pub incumbents_tree: usize,
     /// Times the binary regularisation was raised after a node QP failed twice.
     pub regularization_raised: usize,

@@ -51,6 +51,14 @@ pub struct MiqpSettings {
     pub probing: bool,
     /// Rounding heuristic at the root (integers rounded and fixed, one QP). Default `true`.
     pub rounding: bool,
+    /// Dive from the root when neither the caller's start nor rounding gave an
+    /// incumbent: fix the integer nearest to integral, re-solve, repeat. Default
+    /// `true`: on the planner's exported problems (cold) it took Example 1's 33
+    /// from 6 721 to 2 339 nodes and their median solve from 35–44 to 20–22 ms,
+    /// and the experiment's 76 from 31 399 to 25 242 nodes; in the experiment's
+    /// closed loop the one sample whose start is rejected went from 929 nodes
+    /// (23 ms) to 185 (10 ms).
+    pub diving: bool,
     /// Strong-branching probes per variable and direction before its pseudo-cost is
     /// trusted (reliability branching); `0` branches on pseudo-costs and
     /// fractionality alone. Default `1`.
@@ -105,6 +113,7 @@ impl Default for MiqpSettings {
             tighten_big_m: true,
             probing: true,
             rounding: true,
+            diving: true,
             reliability: 1,
             strong_candidates: 12,
             strong_max_iter: 150,
@@ -170,7 +179,7 @@ macro_rules! setters {
 
 setters! {
     qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
-    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, reliability: u32,
+    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, diving: bool, reliability: u32,
     strong_candidates: usize, strong_max_iter: usize, binary_regularization: f64,
 }
 

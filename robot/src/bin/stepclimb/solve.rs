@@ -55,6 +55,9 @@ pub struct SolveArgs {
     /// Branch and bound: switch off the rounding heuristic.
     #[arg(long)]
     pub no_rounding: bool,
+    /// Branch and bound: switch off the diving heuristic at the root.
+    #[arg(long)]
+    pub no_diving: bool,
 }
 
 /// Median of the solve times; each solve includes setup (scaling, factorisation) but
@@ -155,7 +158,7 @@ fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
         b = b.binary_regularization(e);
     }
     b = b.eliminate_equalities(!a.no_elimination);
-    b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).probing(!a.no_probing).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding);
+    b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).probing(!a.no_probing).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding).diving(!a.no_diving);
     b.build().map_err(|e| e.to_string())
 }
 
@@ -193,6 +196,7 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
                 "cutoffs": st.cutoffs,
                 "incumbents_start": st.incumbents_start,
                 "incumbents_rounding": st.incumbents_rounding,
+                "incumbents_diving": st.incumbents_diving,
                 "incumbents_tree": st.incumbents_tree,
                 "unresolved": st.unresolved,
                 "regularization_raised": st.regularization_raised,
