@@ -154,20 +154,9 @@ impl MiqpSolver {
             let v = self.x_probe[c];
             let r = libm::round(v);
             let (lo, hi) = (self.fix_lb[c], self.fix_ub[c]);
-            self.fix_lb[c] = r;
-            self.fix_ub[c] = r;
-            let mut solved = self.qp.update_bounds(None, None, Some(&self.fix_lb), Some(&self.fix_ub)).is_ok()
-                && matches!(self.solve_relaxation(clock), NodeQp::Solved(_));
-            if !solved {
+            if !self.dive_fix(c, r, clock) {
                 let other = if v > r { r + 1.0 } else { r - 1.0 };
-                if !(other >= lo && other <= hi) {
-                    break;
-                }
-                self.fix_lb[c] = other;
-                self.fix_ub[c] = other;
-                solved = self.qp.update_bounds(None, None, Some(&self.fix_lb), Some(&self.fix_ub)).is_ok()
-                    && matches!(self.solve_relaxation(clock), NodeQp::Solved(_));
-                if !solved {
+                if !(other >= lo && other <= hi) || !self.dive_fix(c, other, clock) {
                     break;
                 }
             }
@@ -175,6 +164,14 @@ impl MiqpSolver {
         }
         let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
         self.qp.restore_warm_state(&self.warm_node);
+    }
+
+    /// Fix QP column `c` to `value` in the dive's box and solve; true when solved.
+    fn dive_fix(&mut self, c: usize, value: f64, clock: &dyn Clock) -> bool {
+        self.fix_lb[c] = value;
+        self.fix_ub[c] = value;
+        self.qp.update_bounds(None, None, Some(&self.fix_lb), Some(&self.fix_ub)).is_ok()
+            && matches!(self.solve_relaxation(clock), NodeQp::Solved(_))
     }
 
     /// Round the root relaxation's integers and solve for the rest.
