@@ -537,6 +537,9 @@ impl MiqpSolver {
         self.prop_from_parent = false;
         let mut current = Some(Current { depth: 0, bound: f64::NEG_INFINITY, branching: None });
         let mut root_done = false;
+        // The root is solved again after each strong-branching fixing; a dive
+        // that found nothing is not repeated there.
+        let mut dived = false;
         // Count a node only once when strong branching makes it solve again.
         let mut resolving = false;
         loop {
@@ -625,7 +628,8 @@ impl MiqpSolver {
             if cur.depth == 0 && self.settings.rounding && !self.sol.has_incumbent {
                 self.rounding_heuristic(clock, t0);
             }
-            if cur.depth == 0 && self.settings.diving && !self.sol.has_incumbent {
+            if cur.depth == 0 && self.settings.diving && !self.sol.has_incumbent && !dived {
+                dived = true;
                 self.diving_heuristic(clock, t0);
             }
             match self.decide(obj, clock, t0) {
