@@ -148,8 +148,9 @@ impl MiqpSolver {
         }
         self.qp.restore_warm_state(&self.warm_node);
         self.sol.stats.strong_probes += 1;
-        // A probe that stalls is mostly a degenerate infeasible child: after the
-        // capped first attempt it goes straight to the better-conditioned retry.
+        // A probe only scores a candidate: a capped first attempt, then straight to
+        // the better-conditioned retry (the one stalled probe seen, on Example 1's
+        // first problem, was a degenerate infeasible child that only it proved).
         let node_cap = self.qp.settings().max_iter;
         let _ = self.qp.set_max_iter(self.settings.strong_max_iter.min(node_cap));
         let r = self.solve_relaxation_retrying(clock, false);
