@@ -15,7 +15,7 @@ pub enum Error {
     /// A lower bound above its upper bound, or a lower bound of +inf / upper of -inf.
     #[error("{what}[{index}]: lower bound {lower} is above upper bound {upper}")]
     InvalidBounds { what: &'static str, index: usize, lower: f64, upper: f64 },
-    /// P is not symmetric: P[row,col] != P[col,row].
+    /// P is not symmetric: `P[row, col] != P[col, row]`.
     #[error("P is not symmetric: P[{row},{col}] = {value} but P[{col},{row}] = {mirror}")]
     NotSymmetric { row: usize, col: usize, value: f64, mirror: f64 },
     /// P is not positive semidefinite (found while factorising).

@@ -28,12 +28,12 @@
 //! # Factorisations (measured choice)
 //!
 //! * `H = P̄ + εI` is factorised once with faer's dense Cholesky and inverted
-//!   explicitly ([`hinv`]): columns that P̄ couples to no other (branch and bound's
+//!   explicitly (`hinv`): columns that P̄ couples to no other (branch and bound's
 //!   binaries and slacks) get a scalar inverse, the rest one dense block. Bounds
 //!   and sparse rows then cost at most O(n·nnz(row)) per product `H⁻¹c`, and the
 //!   primal iterate one dense product of the coupled block.
 //! * The working set keeps an LDLᵀ of its Gram matrix `C_W H⁻¹ C_Wᵀ`, updated by one row
-//!   on an add and by a rank-one update on a removal (see [`gram`]). Nothing is
+//!   on an add and by a rank-one update on a removal (see `gram`). Nothing is
 //!   refactorised during a solve; only a change of `P` or `A` values rebuilds `H⁻¹` and
 //!   the Gram factor of the current working set. Solves, warm starts and updates of
 //!   the data (same pattern) allocate nothing after [`QpSolver::new`].
