@@ -3,7 +3,7 @@
 //! [`CanBus`] adds explicit timeouts to what `embedded_can` offers: the
 //! control loop must never block forever on a silent bus. Each backend also
 //! implements [`embedded_can::blocking::Can`] and [`embedded_can::nb::Can`]
-//! (through [`impl_embedded_can`]) so generic embedded-can code drives it.
+//! (through the `impl_embedded_can!` macro) so generic embedded-can code drives it.
 //!
 //! Error frames are never returned as frames from receive: they come out as
 //! `Err(CanError::from(error_frame))`, like the `socketcan` crate does.
