@@ -95,8 +95,8 @@
 //!   the experiment's 75 (replayed inputs leave the regions, and with δ_c = 4δ the
 //!   shift rounds to 0); the binaries are used on all 32 and on 74 of 75. The
 //!   carried pseudo-costs then cut the experiment loop's solve time by half again
-//!   (Example 1's by about 20 %). The time budget is
-//!   the solver's time limit for the sample.
+//!   (Example 1's by about 20 %). The time budget is the solver's time limit for
+//!   the sample.
 //! * **Experiment `l`.** Not printed for the experiment; Assumption 1 defines it as
 //!   `l_f0 + l_b0 = 0.176 m`.
 //! * **Simple controller (26)** has two gains `k_1` (velocity) and `k_2`

@@ -107,8 +107,7 @@ impl MiqpSolver {
                         }
                         self.sol.stats.strong_fixings += 1;
                         self.restore_node();
-                        let frac = if keep_up { libm::ceil(v) - v } else { f };
-                        let unprobed = first.is_none().then_some(Branching { var: k, up: keep_up, frac, parent_obj: obj });
+                        let unprobed = first.is_none().then_some(Branching::at(k, keep_up, v, obj));
                         return Decision::Resolve(unprobed);
                     }
                 }
@@ -157,8 +156,7 @@ impl MiqpSolver {
         let _ = self.qp.set_max_iter(node_cap);
         let out = match r {
             NodeQp::Solved(c) => {
-                let frac = if up { libm::ceil(v) - v } else { v - libm::floor(v) };
-                self.record_pseudocost(Branching { var: k, up, frac, parent_obj: obj }, c);
+                self.record_pseudocost(Branching::at(k, up, v, obj), c);
                 // An integral probe is a feasible point: keep it.
                 self.x_probe.copy_from_slice(&self.qp.solution().x);
                 if self.is_integral(&self.x_probe) {
@@ -186,7 +184,8 @@ impl MiqpSolver {
         self.qcol.iter().all(|&j| (x[j] - libm::round(x[j])).abs() <= tol)
     }
 
-    /// Put the node's bounds and snapshot back after probes.
+    /// Put the node's bounds and snapshot back after probes and heuristics (the
+    /// bounds were valid before, so restoring them cannot fail).
     pub(super) fn restore_node(&mut self) {
         let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
         self.qp.restore_warm_state(&self.warm_node);
@@ -211,7 +210,7 @@ impl MiqpSolver {
             self.child_lb[k] = hi_val;
         }
         self.qp.working_set(&mut self.ws_buf);
-        let other = Branching { var: k, up: !dive_up, frac: if dive_up { f } else { 1.0 - f }, parent_obj: obj };
+        let other = Branching::at(k, !dive_up, value, obj);
         if !self.pool.push(obj, cur.depth + 1, Some(other), &self.child_lb, &self.child_ub, &self.ws_buf) {
             return None;
         }
@@ -222,7 +221,7 @@ impl MiqpSolver {
             self.node_ub[j] = lo_val;
         }
         let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
-        let mine = Branching { var: k, up: dive_up, frac: if dive_up { 1.0 - f } else { f }, parent_obj: obj };
+        let mine = Branching::at(k, dive_up, value, obj);
         Some(Current { depth: cur.depth + 1, bound: obj, branching: Some(mine) })
     }
 }

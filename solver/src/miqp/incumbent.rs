@@ -97,9 +97,7 @@ impl MiqpSolver {
                 found = self.offer_incumbent_from_qp(clock, t0, source);
             }
         }
-        // The node's bounds were valid before, so restoring them cannot fail.
-        let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
-        self.qp.restore_warm_state(&self.warm_node);
+        self.restore_node();
         found
     }
 
@@ -156,14 +154,13 @@ impl MiqpSolver {
             let (lo, hi) = (self.fix_lb[c], self.fix_ub[c]);
             if !self.dive_fix(c, r, clock) {
                 let other = if v > r { r + 1.0 } else { r - 1.0 };
-                if !(other >= lo && other <= hi) || !self.dive_fix(c, other, clock) {
+                if !(other >= lo && other <= hi && self.dive_fix(c, other, clock)) {
                     break;
                 }
             }
             self.x_probe.copy_from_slice(&self.qp.solution().x);
         }
-        let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
-        self.qp.restore_warm_state(&self.warm_node);
+        self.restore_node();
     }
 
     /// Fix QP column `c` to `value` in the dive's box and solve; true when solved.

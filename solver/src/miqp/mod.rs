@@ -106,8 +106,8 @@ enum NodeQp {
     Pruned,
     Infeasible,
     Unbounded,
-    /// Not solved even from a cold start; the best valid lower bound the attempts'
-    /// multipliers gave (−inf without one).
+    /// No attempt solved it (strong-branching probes skip the cold one); the best
+    /// valid lower bound the attempts' multipliers gave (−inf without one).
     Failed(f64),
 }
 

@@ -21,6 +21,14 @@ pub(crate) struct Branching {
     pub parent_obj: f64,
 }
 
+impl Branching {
+    /// Integer `var` branched up or down from the parent's value `value`.
+    pub fn at(var: usize, up: bool, value: f64, parent_obj: f64) -> Self {
+        let frac = if up { libm::ceil(value) - value } else { value - libm::floor(value) };
+        Self { var, up, frac, parent_obj }
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NodeMeta {
     pub bound: f64,
