@@ -223,3 +223,68 @@ proptest! {
         prop_assert!((sol.objective - pl.objective).abs() <= 1e-6 * (1.0 + pl.objective.abs()));
     }
 }
+
+/// P's diagonal alone: every column uncoupled (the solver's scalar-inverse path,
+/// which branch and bound's binaries take).
+fn diagonal_part(p: &solver::QpProblem) -> solver::QpProblem {
+    let n = p.n();
+    let (cp, ri, v) = (p.p.symbolic().col_ptr(), p.p.symbolic().row_idx(), p.p.val());
+    let diag: Vec<(usize, usize, f64)> = (0..n).flat_map(|j| (cp[j]..cp[j + 1]).filter(move |&k| ri[k] == j).map(move |k| (j, j, v[k]))).collect();
+    let mut out = p.clone();
+    out.p = solver::problem::csc_from_triplets(n, n, &diag).unwrap();
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Frozen columns (`freeze_fixed_columns`) change how the solver works, not what
+    /// it finds. Each stage matches a cold solve of the same data without freezing:
+    /// columns fixed (mostly at the first optimum, some elsewhere), then moved to
+    /// other fixed values, then freed again. The frozen ones really leave the
+    /// working set.
+    #[test]
+    fn frozen_columns_match_a_cold_solve(
+        seed in any::<u64>(), n in 1usize..20, m in 0usize..20, diagonal in any::<bool>(), infeasible in any::<bool>(),
+    ) {
+        let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
+        let prob = if diagonal { diagonal_part(&prob) } else { prob };
+        let m = prob.m();
+        let mut rng = planted::Rng::new(seed ^ 11);
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        let x0 = s.solve().x.clone();
+        let (mut lb, mut ub) = (prob.lb.clone(), prob.ub.clone());
+        let mut fixed = vec![false; n];
+        for j in 0..n {
+            if rng.unif() < 0.5 {
+                let v = if rng.unif() < 0.7 && x0[j].is_finite() { x0[j] } else { rng.range(-3.0, 3.0) };
+                (lb[j], ub[j], fixed[j]) = (v, v, true);
+            }
+        }
+        let mut changed = prob.clone();
+        for stage in 0..3 {
+            if stage == 1 {
+                for j in 0..n {
+                    if fixed[j] && rng.unif() < 0.5 {
+                        let v = lb[j] + rng.range(-0.5, 0.5);
+                        (lb[j], ub[j]) = (v, v);
+                    }
+                }
+            }
+            if stage == 2 {
+                (lb, ub) = (prob.lb.clone(), prob.ub.clone());
+            }
+            s.update_bounds(None, None, Some(&lb), Some(&ub)).unwrap();
+            if stage == 0 {
+                s.freeze_fixed_columns();
+            }
+            let sol = s.solve().clone();
+            (changed.lb, changed.ub) = (lb.clone(), ub.clone());
+            matches_cold(&sol, &changed)?;
+            if stage < 2 && s.diagnostics().0 == 0.0 {
+                let pinned = sol.working_set.iter().find(|&&(i, _)| i >= m && fixed[i - m]);
+                prop_assert!(pinned.is_none(), "stage {}: frozen column in the working set: {:?}", stage, pinned);
+            }
+        }
+    }
+}

@@ -23,6 +23,10 @@
 //!    the true relaxation's up to the binaries the rows hold away from ½. With
 //!    the plain regularised bound, five of the experiment's plans never closed
 //!    (one million nodes); with the lift they take 3–88 nodes.
+//!    The binaries presolve fixed are held as constants in the relaxation for the
+//!    whole tree ([`QpSolver::freeze_fixed_columns`]), out of every node's working
+//!    set: 14 % of the instructions of Example 1's closed loop, 4 % of the
+//!    experiment's.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
 //!    relaxation, from a dive at the root when neither gave one (the integer nearest

@@ -140,6 +140,9 @@ impl MiqpSolver {
         self.qp.update_q(&self.rel_q)?;
         self.obj_shift = red.c0 + self.reg_const - self.qp.problem().c0;
         self.qp.update_bounds(Some(&red.l), Some(&red.u), Some(&red.lb), Some(&red.ub))?;
+        // What presolve fixed stays fixed in every node of this solve: held as
+        // constants, out of the node working sets.
+        self.qp.freeze_fixed_columns();
         if self.rescale_due {
             // A or P changed (presolve cuts big-M values anew each solve): the QP's
             // scale from setup no longer fits the data.

@@ -7,6 +7,11 @@
 //!
 //! The structure is read once from P̄'s pattern; factorising and inverting reuse
 //! buffers sized then, so a change of P values allocates nothing.
+//!
+//! Frozen columns (fixed ones the solver treats as constants, see
+//! [`super::QpSolver::freeze_fixed_columns`]) are cut out: H is factorised on
+//! the other columns, and H⁻¹ has zero rows and columns for them, which is the
+//! inverse on the free columns that fixing them leaves.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -45,6 +50,8 @@ pub(crate) struct HessianInverse {
     /// Gather / scatter of the coupled entries in `apply`.
     gx: Vec<f64>,
     gy: Vec<f64>,
+    /// Columns cut out of H (see the module docs), for the next `load`.
+    frozen: Vec<bool>,
 }
 
 impl core::fmt::Debug for HessianInverse {
@@ -66,6 +73,7 @@ impl Clone for HessianInverse {
             stack: MemBuffer::new(Self::scratch(self.block.len())),
             gx: self.gx.clone(),
             gy: self.gy.clone(),
+            frozen: self.frozen.clone(),
         }
     }
 }
@@ -101,15 +109,22 @@ impl HessianInverse {
             stack: MemBuffer::new(Self::scratch(nb)),
             gx: vec![0.0; nb],
             gy: vec![0.0; nb],
+            frozen: vec![false; n],
         }
+    }
+
+    /// Cut the columns marked in `frozen` (length n) out of the next `load`.
+    pub(crate) fn set_frozen(&mut self, frozen: &[bool]) {
+        self.frozen.copy_from_slice(frozen);
     }
 
     fn scratch(nb: usize) -> StackReq {
         cholesky_in_place_scratch::<f64>(nb, Par::Seq, Default::default()).or(inverse_scratch::<f64>(nb, Par::Seq))
     }
 
-    /// Load H = P̄ + σI (the lower triangle of the block suffices). Returns H's
-    /// largest diagonal magnitude.
+    /// Load H = P̄ + σI (the lower triangle of the block suffices); a frozen column
+    /// gets a unit diagonal and no coupling, which `invert` turns into zeros.
+    /// Returns the largest diagonal magnitude of the other columns.
     pub(crate) fn load(&mut self, p: &Csr, sigma: f64) -> f64 {
         let nb = self.block.len();
         for c in 0..nb {
@@ -120,16 +135,26 @@ impl HessianInverse {
         self.diag.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..self.n {
             let pi = self.pos[i];
+            if self.frozen[i] {
+                continue;
+            }
             for (j, v) in p.row(i) {
                 if pi == NONE {
                     self.diag[i] += v;
-                } else if self.pos[j] <= pi {
+                } else if self.pos[j] <= pi && !self.frozen[j] {
                     self.factor[(pi, self.pos[j])] += v;
                 }
             }
         }
         let mut maxdiag = 0.0f64;
         for j in 0..self.n {
+            if self.frozen[j] {
+                match self.pos[j] {
+                    NONE => self.diag[j] = 1.0,
+                    t => self.factor[(t, t)] = 1.0,
+                }
+                continue;
+            }
             let d = match self.pos[j] {
                 NONE => {
                     self.diag[j] += sigma;
@@ -149,7 +174,7 @@ impl HessianInverse {
     pub(crate) fn factor(&mut self) -> Result<Pivot, usize> {
         let mut min = Pivot { value: f64::INFINITY, column: NONE };
         for j in 0..self.n {
-            if self.pos[j] == NONE {
+            if self.pos[j] == NONE && !self.frozen[j] {
                 let d = self.diag[j];
                 if !(d > 0.0) {
                     return Err(j);
@@ -168,7 +193,7 @@ impl HessianInverse {
             }
             for t in 0..nb {
                 let piv = self.factor[(t, t)] * self.factor[(t, t)];
-                if piv < min.value {
+                if piv < min.value && !self.frozen[self.block[t]] {
                     min = Pivot { value: piv, column: self.block[t] };
                 }
             }
@@ -176,12 +201,13 @@ impl HessianInverse {
         Ok(min)
     }
 
-    /// Replace the factor by the inverse. Returns H⁻¹'s largest entry magnitude.
+    /// Replace the factor by the inverse, with zeros for the frozen columns.
+    /// Returns H⁻¹'s largest entry magnitude.
     pub(crate) fn invert(&mut self) -> f64 {
         let mut max = 0.0f64;
         for j in 0..self.n {
             if self.pos[j] == NONE {
-                self.diag[j] = 1.0 / self.diag[j];
+                self.diag[j] = if self.frozen[j] { 0.0 } else { 1.0 / self.diag[j] };
                 max = max.max(self.diag[j].abs());
             }
         }
@@ -192,7 +218,9 @@ impl HessianInverse {
             inverse(self.inv.as_mut(), self.factor.as_ref(), Par::Seq, stack);
             for r in 0..nb {
                 for c in 0..=r {
-                    let v = self.inv[(r, c)];
+                    // The unit block of the frozen columns is uncoupled from the rest.
+                    let cut = self.frozen[self.block[r]] || self.frozen[self.block[c]];
+                    let v = if cut { 0.0 } else { self.inv[(r, c)] };
                     self.dense[r * nb + c] = v;
                     self.dense[c * nb + r] = v;
                     max = max.max(v.abs());

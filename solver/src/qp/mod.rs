@@ -37,6 +37,11 @@
 //!   refactorised during a solve; only a change of `P` or `A` values rebuilds `H⁻¹` and
 //!   the Gram factor of the current working set. Solves, warm starts and updates of
 //!   the data (same pattern) allocate nothing after [`QpSolver::new`].
+//! * A caller that keeps many columns fixed over many solves can have them held as
+//!   constants ([`QpSolver::freeze_fixed_columns`]): `H⁻¹` is then the inverse on
+//!   the free columns, and the working set, which would otherwise pin every fixed
+//!   bound, is smaller by as many members. On the planner's Example 1 loop the
+//!   binaries presolve fixes took a third of the root working set.
 //!
 //! Data are equilibrated (Ruiz) first; all residuals in [`Solution`] are measured on
 //! the original, unscaled data after the solve.
@@ -131,6 +136,12 @@ pub struct QpSolver {
     /// Bumped whenever H⁻¹ or the constraint data change: a [`WarmState`] taken
     /// before holds a Gram factor of other matrices.
     factor_gen: u64,
+    /// Fixed columns held as constants ([`QpSolver::freeze_fixed_columns`]), as a
+    /// mask and a list (capacity n).
+    frozen: Vec<bool>,
+    frozen_cols: Vec<usize>,
+    /// The frozen set changed since H was factorised: the next solve refactorises.
+    refactor_due: bool,
     ws: Workspace,
     sol: Solution,
 }
@@ -349,6 +360,9 @@ impl QpSolver {
             p_prev: vec![0.0; problem.p.val().len()],
             cutoff_scaled: f64::INFINITY,
             factor_gen: 0,
+            frozen: vec![false; n],
+            frozen_cols: Vec::with_capacity(n),
+            refactor_due: false,
             ws: Workspace::new(n, m),
             sol: Solution {
                 status: Status::NumericalError,
@@ -432,11 +446,32 @@ impl QpSolver {
         }
     }
 
-    /// Build H = P̄ (+ εI when needed), check convexity, and invert it.
+    /// Build H = P̄ (+ εI when needed) on the columns that are not frozen, check
+    /// convexity, and invert it. Columns stay frozen only when H on the rest is
+    /// definite: the proximal rounds move every column.
     fn factorize(&mut self) -> Result<(), Error> {
+        self.refactor_due = false;
         if self.n == 0 {
             return Ok(());
         }
+        self.hinv.set_frozen(&self.frozen);
+        let r = self.factorize_free();
+        if self.frozen_cols.is_empty() || (r.is_ok() && self.eps == 0.0) {
+            return r;
+        }
+        self.unfreeze_all();
+        self.hinv.set_frozen(&self.frozen);
+        self.factorize_free()
+    }
+
+    fn unfreeze_all(&mut self) {
+        for &j in &self.frozen_cols {
+            self.frozen[j] = false;
+        }
+        self.frozen_cols.clear();
+    }
+
+    fn factorize_free(&mut self) -> Result<(), Error> {
         let maxdiag = self.hinv.load(&self.p, 0.0);
         // Positive definite enough to skip the proximal loop? Judge by the smallest
         // Cholesky pivot relative to the largest diagonal.
@@ -534,6 +569,22 @@ impl QpSolver {
         r > self.hi[i] + self.ptol(i, self.hi[i]) || r < self.lo[i] - self.ptol(i, self.lo[i])
     }
 
+    /// The bound of constraint i less the frozen columns' share of its activity
+    /// (what it leaves for the free columns).
+    fn free_bound(&self, i: usize, side: Side2) -> f64 {
+        let b = self.bound(i, side);
+        if i >= self.m || self.frozen_cols.is_empty() {
+            return b;
+        }
+        let mut share = 0.0;
+        for (c, v) in self.a.row(i) {
+            if self.frozen[c] {
+                share += v * self.lo[self.m + c];
+            }
+        }
+        b - share
+    }
+
     fn bound(&self, i: usize, side: Side2) -> f64 {
         match side {
             Side2::Upper | Side2::Equal => self.hi[i],
@@ -552,6 +603,52 @@ impl QpSolver {
             Some(c) if !c.is_nan() => (c - self.orig.c0) * self.scaling.c,
             _ => f64::INFINITY,
         };
+    }
+
+    /// Hold the columns that are fixed now (lb = ub) as constants from the next
+    /// solve on, instead of pinning their bounds into the working set: H is
+    /// refactorised without them, so every Gram product and factor update works on
+    /// a smaller working set. A frozen column whose bounds part later thaws (the
+    /// next solve refactorises); one that stays fixed may move to another value.
+    /// For callers that fix many columns for many solves (branch and bound fixes
+    /// its presolved binaries for a whole tree): the refactorisation costs about as
+    /// much as a few dozen iterations. Convexity is then judged on the free
+    /// columns, and frozen columns are not in [`Solution::working_set`]. Ignored
+    /// while `P` needs the proximal rounds.
+    pub fn freeze_fixed_columns(&mut self) {
+        if self.eps > 0.0 {
+            return;
+        }
+        let m = self.m;
+        let mut changed = false;
+        for j in 0..self.n {
+            let fixed = self.lo[m + j] == self.hi[m + j] && self.lo[m + j].is_finite();
+            if fixed != self.frozen[j] {
+                self.frozen[j] = fixed;
+                changed = true;
+            }
+        }
+        if changed {
+            self.frozen_cols.clear();
+            self.frozen_cols.extend((0..self.n).filter(|&j| self.frozen[j]));
+            self.refactor_due = true;
+        }
+    }
+
+    /// After a change of column bounds: frozen columns that are no longer fixed
+    /// thaw (refactorised at the next solve).
+    fn thaw_unfixed(&mut self) {
+        let m = self.m;
+        let before = self.frozen_cols.len();
+        let (lo, hi, frozen) = (&self.lo, &self.hi, &mut self.frozen);
+        self.frozen_cols.retain(|&j| {
+            let keep = lo[m + j] == hi[m + j];
+            frozen[j] = keep;
+            keep
+        });
+        if self.frozen_cols.len() != before {
+            self.refactor_due = true;
+        }
     }
 
     /// The current working set (what the next solve starts from), written into `out`
@@ -691,6 +788,9 @@ impl QpSolver {
     /// Add constraint i to the working set's factor if independent; returns whether it
     /// was added. Used outside the iterations (warm starts, refactorisation).
     fn push_constraint(&mut self, i: usize, side: Side2, mu: f64) -> bool {
+        if i >= self.m && self.frozen[i - self.m] {
+            return false;
+        }
         let gamma = self.gram_column(i);
         let k = self.ws.w.len();
         match self.ws.gram.append(&self.ws.g[..k], gamma, self.settings.eps_pivot) {
@@ -728,6 +828,9 @@ impl QpSolver {
         }
         if lb.is_some() || ub.is_some() {
             self.scale_column_bounds();
+            if !self.frozen_cols.is_empty() {
+                self.thaw_unfixed();
+            }
         }
         self.retype_working_set();
         Ok(())
@@ -878,6 +981,9 @@ impl QpSolver {
         if n == 0 {
             return (self.check_empty(), 0);
         }
+        if self.refactor_due && self.refactorize().is_err() {
+            return (Status::NumericalError, 0);
+        }
         let prox = self.eps > 0.0;
         let rounds = if prox { self.settings.max_prox_iter } else { 1 };
         let mut prev_step = f64::INFINITY;
@@ -887,7 +993,20 @@ impl QpSolver {
             for j in 0..n {
                 self.ws.f[j] = self.q[j] - self.eps * self.ws.xk[j];
             }
+            // A frozen column's coupling moves into the free columns' linear term.
+            for &j in &self.frozen_cols {
+                let v = self.lo[self.m + j];
+                for (i, pij) in self.p.row(j) {
+                    if !self.frozen[i] {
+                        self.ws.f[i] += pij * v;
+                    }
+                }
+            }
             self.hinv.apply(&self.ws.f, &mut self.ws.w0);
+            // x = −w0 − H⁻¹C_Wᵀμ, and H⁻¹ is zero on the frozen columns.
+            for &j in &self.frozen_cols {
+                self.ws.w0[j] = -self.lo[self.m + j];
+            }
             for t in 0..self.ws.w.len() {
                 let i = self.ws.w[t];
                 self.ws.bhat[t] = self.bound(i, self.ws.side[t]) + self.c_dot(i, &self.ws.w0);
@@ -1165,6 +1284,9 @@ impl QpSolver {
         }
         self.hinv.apply(&self.ws.s, &mut self.ws.x);
         self.ws.x.iter_mut().for_each(|v| *v = -*v);
+        for &j in &self.frozen_cols {
+            self.ws.x[j] = self.lo[self.m + j];
+        }
     }
 
     /// Add the violated constraint `j`; when it depends on the working set, first take
@@ -1223,16 +1345,18 @@ impl QpSolver {
                     if block == NONE {
                         // Farkas: with c_j = Σ α_t c_Wt the bounds contradict iff
                         // sgn·(Σ α_t b_t − b_j) > 0.
+                        // (The bounds are those left for the free columns.)
                         let mut comb = 0.0;
-                        let mut scale = self.bound(j, side).abs();
+                        let bj = self.free_bound(j, side);
+                        let mut scale = bj.abs();
                         for t in 0..k {
-                            let b = self.bound(self.ws.w[t], self.ws.side[t]);
+                            let b = self.free_bound(self.ws.w[t], self.ws.side[t]);
                             comb += self.ws.alpha[t] * b;
                             scale = scale.max((self.ws.alpha[t] * b).abs());
                         }
                         // A certificate needs a real gap, not rounding (measured: with the
                         // primal tolerance here, feasible problems were called infeasible).
-                        let contradict = sgn * (comb - self.bound(j, side)) > FARKAS_GAP * scale.max(1.0);
+                        let contradict = sgn * (comb - bj) > FARKAS_GAP * scale.max(1.0);
                         // A contradiction is a certificate when c_j is a combination;
                         // with a full working set (k = n) it always is.
                         if k == n || self.is_combination(j, k) {
@@ -1405,14 +1529,21 @@ impl QpSolver {
         Face::Optimal
     }
 
-    /// After a `Dependent` append: is c_j = Σ α_t c_Wt to rounding (‖·‖∞ ≤ 1e-9·‖c_j‖∞)?
+    /// After a `Dependent` append: is c_j = Σ α_t c_Wt to rounding (‖·‖∞ ≤ 1e-9·‖c_j‖∞),
+    /// on the free columns?
     fn is_combination(&mut self, j: usize, k: usize) -> bool {
         let m = self.m;
         self.ws.tmp_n.iter_mut().for_each(|v| *v = 0.0);
         Self::c_axpy(&self.a, m, j, 1.0, &mut self.ws.tmp_n);
+        for &c in &self.frozen_cols {
+            self.ws.tmp_n[c] = 0.0;
+        }
         let cj = self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for t in 0..k {
             Self::c_axpy(&self.a, m, self.ws.w[t], -self.ws.alpha[t], &mut self.ws.tmp_n);
+        }
+        for &c in &self.frozen_cols {
+            self.ws.tmp_n[c] = 0.0;
         }
         let r = self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         r <= 1e-9 * cj.max(1e-300)
@@ -1530,6 +1661,12 @@ impl QpSolver {
             aty_norm = aty_norm.max(s.abs());
             self.ws.tmp_n[j] += s;
         }
+        // A frozen column's multiplier is what stationarity leaves (its bound is
+        // active, on either side).
+        for &j in &self.frozen_cols {
+            sol.z[j] = -self.ws.tmp_n[j];
+            self.ws.tmp_n[j] = 0.0;
+        }
         sol.dual_res = self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         sol.prim_res = prim.max(0.0);
         sol.comp_res = comp;
@@ -1584,33 +1721,35 @@ fn lagrangian_dual(p: &QpProblem, sol: &Solution, ax: &[f64]) -> f64 {
 
 /// Whether (y, z) proves `l ≤ Ax ≤ u, lb ≤ x ≤ ub` infeasible: `Aᵀy + z ≈ 0` while the
 /// support `Σ u_i y_i⁺ + l_i y_i⁻ + Σ ub_j z_j⁺ + lb_j z_j⁻ < 0` (OSQP's test, both
-/// relative to ‖(y, z)‖∞). `work` has length n.
+/// relative to ‖(y, z)‖∞). A fixed column's z_j is replaced by −(Aᵀy)_j, the best
+/// choice, as either sign is allowed there. `work` has length n.
 fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> bool {
     const EPS_INF: f64 = 1e-7;
-    let norm = y.iter().chain(z).fold(0.0f64, |a, v| a.max(v.abs()));
+    // Aᵀy. A frozen column's z comes from stationarity, not from the ray.
+    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
+    for j in 0..p.n() {
+        work[j] = (cp[j]..cp[j + 1]).map(|k| av[k] * y[ri[k]]).sum();
+    }
+    let fixed = |j: usize| p.lb[j] == p.ub[j];
+    let z_of = |j: usize, work: &[f64]| if fixed(j) { -work[j] } else { z[j] };
+    let norm = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let norm = (0..p.n()).fold(norm, |a, j| a.max(z_of(j, work).abs()));
     if !(norm > 0.0) || !norm.is_finite() {
         return false;
     }
+    let side = |d: f64, lo: f64, hi: f64| if d > 0.0 { d * hi } else if d < 0.0 { d * lo } else { 0.0 };
     let mut support = 0.0;
-    let terms = y.iter().zip(p.l.iter().zip(&p.u)).chain(z.iter().zip(p.lb.iter().zip(&p.ub)));
-    for (&d, (&lo, &hi)) in terms {
-        let d = d / norm;
-        if d > 0.0 {
-            support += d * hi;
-        } else if d < 0.0 {
-            support += d * lo;
-        }
+    for (i, &d) in y.iter().enumerate() {
+        support += side(d / norm, p.l[i], p.u[i]);
+    }
+    for j in 0..p.n() {
+        support += side(z_of(j, work) / norm, p.lb[j], p.ub[j]);
     }
     if !(support < -EPS_INF) {
         return false;
     }
-    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
     for j in 0..p.n() {
-        let mut s = z[j] / norm;
-        for k in cp[j]..cp[j + 1] {
-            s += av[k] * y[ri[k]] / norm;
-        }
-        work[j] = s;
+        work[j] = (work[j] + z_of(j, work)) / norm;
     }
     // For feasible x, rᵀx = yᵀAx + zᵀx ≤ support with r = Aᵀy + z: a contradiction
     // when |rᵀx| is surely below −support. Bound |rᵀx| by the box; a column without
@@ -1652,5 +1791,31 @@ fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {
     match v.iter().position(|t| !t.is_finite()) {
         Some(index) => Err(Error::NonFinite { what, index, value: v[index] }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::csc_from_triplets;
+
+    /// x0 + x1 ≥ l with x0 fixed at 1 and x1 ∈ [0, 1].
+    fn two_columns(l: f64, x0_lb: f64) -> QpProblem {
+        let p = csc_from_triplets(2, 2, &[(0, 0, 1.0), (1, 1, 1.0)]).unwrap();
+        let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
+        QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![l], vec![f64::INFINITY], vec![x0_lb, 0.0], vec![1.0, 1.0]).unwrap()
+    }
+
+    #[test]
+    fn a_fixed_columns_multiplier_is_free_in_a_farkas_certificate() {
+        // y = −1 proves x0 + x1 ≥ 3 infeasible with z = (1, 1). A solver that held x0
+        // as a constant reports z0 from stationarity (here 0): still a proof, as
+        // z0 may take either sign.
+        let mut work = [0.0; 2];
+        assert!(farkas_certificate(&two_columns(3.0, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
+        // With x0 free in [0, 1] that z is no certificate (Aᵀy + z ≠ 0) ...
+        assert!(!farkas_certificate(&two_columns(3.0, 0.0), &[-1.0], &[0.0, 1.0], &mut work));
+        // ... and nothing proves a feasible problem infeasible.
+        assert!(!farkas_certificate(&two_columns(1.5, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
     }
 }
