@@ -345,6 +345,40 @@ mod tests {
     }
 
     #[test]
+    fn frozen_columns_leave_the_inverse_on_the_free_ones() {
+        // As above, with column 2 (coupled to 0) and column 3 (uncoupled) frozen:
+        // what is left is diagonal, diag(4.5, 2.5, ·, ·, 0.5).
+        let p = csr(5, &[(0, 0, 4.0), (0, 2, 1.0), (2, 0, 1.0), (2, 2, 3.0), (1, 1, 2.0), (3, 3, 5.0)]);
+        let mut h = HessianInverse::new(&p);
+        h.set_frozen(&[false, false, true, true, false]);
+        let maxdiag = h.load(&p, 0.5);
+        assert_eq!(maxdiag, 4.5);
+        assert_eq!(h.factor().unwrap().column, 4);
+        h.invert();
+        let want = [1.0 / 4.5, 1.0 / 2.5, 0.0, 0.0, 1.0 / 0.5];
+        let x = [1.0, -2.0, 0.5, 3.0, -1.0];
+        let mut y = [0.0; 5];
+        h.apply(&x, &mut y);
+        for j in 0..5 {
+            assert!((y[j] - want[j] * x[j]).abs() < 1e-15, "y[{j}] = {}", y[j]);
+            let mut col = [0.0; 5];
+            h.col_into(j, &mut col);
+            for i in 0..5 {
+                let w = if i == j { want[j] } else { 0.0 };
+                assert!((col[i] - w).abs() < 1e-15, "H⁻¹[{i},{j}] = {}", col[i]);
+            }
+        }
+        // Thawed again: the full inverse.
+        h.set_frozen(&[false; 5]);
+        h.load(&p, 0.5);
+        h.factor().unwrap();
+        h.invert();
+        h.apply(&x, &mut y);
+        let hy0 = 4.5 * y[0] + 1.0 * y[2];
+        assert!((hy0 - x[0]).abs() < 1e-12, "{hy0}");
+    }
+
+    #[test]
     fn a_non_positive_pivot_names_its_column() {
         let p = csr(3, &[(0, 0, 1.0), (1, 1, -1.0), (2, 2, 1.0)]);
         let mut h = HessianInverse::new(&p);
