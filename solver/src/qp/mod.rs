@@ -1174,11 +1174,14 @@ impl QpSolver {
                     self.ws.mu_star[t] = r;
                     rmax = rmax.max(r.abs() / self.ptol(i, b));
                 }
-                // Done when every residual is far below its primal tolerance, or
-                // when a round no longer halves it: round-off sets the floor then
-                // (on Example 1's node QPs the rounds stalled at 1e-2 of the
-                // tolerance, and the third one was always wasted).
-                if rmax <= 1e-3 || rmax > 0.5 * last {
+                // Done when every residual is a tenth of its primal tolerance, or
+                // when a round no longer halves it: round-off sets the floor then.
+                // On Example 1's node QPs one round reached about 1e-2 of the
+                // tolerance and a second one stalled there; asking for 1e-3 paid
+                // for that second round at nearly every step (13 % of the
+                // instructions of the closed loop, with the same plans and the same
+                // QP test-set results).
+                if rmax <= 1e-1 || rmax > 0.5 * last {
                     break;
                 }
                 last = rmax;
