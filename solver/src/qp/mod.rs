@@ -611,10 +611,10 @@ impl QpSolver {
     /// a smaller working set. A frozen column whose bounds part later thaws (the
     /// next solve refactorises); one that stays fixed may move to another value.
     /// For callers that fix many columns for many solves (branch and bound fixes
-    /// its presolved binaries for a whole tree): the refactorisation costs about as
-    /// much as a few dozen iterations. Convexity is then judged on the free
-    /// columns, and frozen columns are not in [`Solution::working_set`]. Ignored
-    /// while `P` needs the proximal rounds.
+    /// its presolved binaries for a whole tree), as each change of the frozen set
+    /// costs a refactorisation. Convexity is then judged on the free columns, and
+    /// frozen columns are not in [`Solution::working_set`] (nor taken from a warm
+    /// start). Ignored while `P` needs the proximal rounds.
     pub fn freeze_fixed_columns(&mut self) {
         if self.eps > 0.0 {
             return;
@@ -712,8 +712,8 @@ impl QpSolver {
     }
 
     /// Start the next solve from this working set: rows are `0..m`, columns `m + j`.
-    /// Members that are linearly dependent on earlier ones are skipped; members whose
-    /// bound is infinite are refused.
+    /// Members that are linearly dependent on earlier ones, and bounds of frozen
+    /// columns, are skipped; members whose bound is infinite are refused.
     pub fn set_working_set(&mut self, set: &[(usize, ActiveBound)]) -> Result<(), Error> {
         let total = self.m + self.n;
         for &(i, b) in set {
