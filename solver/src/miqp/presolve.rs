@@ -64,6 +64,18 @@ struct Activity {
     max_inf: usize,
 }
 
+impl Activity {
+    /// Swap one column's contribution `(min, max)` for another.
+    fn replace(&mut self, old: (f64, f64), new: (f64, f64)) {
+        let swap = |sum: &mut f64, inf: &mut usize, old: f64, new: f64| {
+            if old.is_finite() { *sum -= old } else { *inf -= 1 }
+            if new.is_finite() { *sum += new } else { *inf += 1 }
+        };
+        swap(&mut self.min, &mut self.min_inf, old.0, new.0);
+        swap(&mut self.max, &mut self.max_inf, old.1, new.1);
+    }
+}
+
 fn contribution(a: f64, lb: f64, ub: f64) -> (f64, f64) {
     if a > 0.0 { (a * lb, a * ub) } else { (a * ub, a * lb) }
 }
@@ -250,7 +262,9 @@ pub(crate) fn propagate(
                 ub[j] = mid;
             }
             if lb[j] != old_lo || ub[j] != old_hi {
-                act = activity(ri, vals, i, lb, ub);
+                // Only column j's share moved (a long row, Σ κ ≥ m over the whole
+                // horizon, made the recomputation quadratic).
+                act.replace((lo, hi), contribution(a, lb[j], ub[j]));
                 ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
             }
         }
