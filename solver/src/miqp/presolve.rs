@@ -204,7 +204,7 @@ pub(crate) fn propagate(
             break;
         }
         budget -= 1;
-        // Recomputed only after a change: the box changes as we go.
+        // Updated after a change: the box changes as we go.
         let mut act = activity(ri, vals, i, lb, ub);
         // A row the whole box satisfies bounds no column tighter than its box (a
         // third of the visits on the planner's problems: rows a fixed binary
@@ -219,6 +219,11 @@ pub(crate) fn propagate(
             }
             let (old_lo, old_hi) = (lb[j], ub[j]);
             let (lo, hi) = contribution(a, lb[j], ub[j]);
+            // With finite activities the row bounds a x_j tighter than its box
+            // only where the range of a x_j exceeds the row's slack on that side.
+            if act.min_inf == 0 && act.max_inf == 0 && hi - lo <= (u[i] - act.min).min(act.max - l[i]) {
+                continue;
+            }
             let (rmin, rmax) = residual(&act, lo, hi);
             // l − rmax ≤ a x_j ≤ u − rmin.
             let (top, bot) = (u[i] - rmin, l[i] - rmax);
