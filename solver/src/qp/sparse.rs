@@ -106,8 +106,17 @@ impl Csr {
 
     /// y = A x.
     pub(crate) fn matvec(&self, x: &[f64], y: &mut [f64]) {
-        for (i, yi) in y.iter_mut().enumerate().take(self.nrows) {
-            *yi = self.row_dot(i, x);
+        for (yi, w) in y.iter_mut().zip(self.ptr.windows(2)) {
+            let (cols, vals) = (&self.col[w[0]..w[1]], &self.val[w[0]..w[1]]);
+            // Two partial sums: half the dependency chain of the adds.
+            let (mut s0, mut s1) = (0.0, 0.0);
+            let (cc, vc) = (cols.chunks_exact(2), vals.chunks_exact(2));
+            let tail = cc.remainder().iter().zip(vc.remainder()).map(|(&j, &v)| v * x[j]).sum::<f64>();
+            for (c, v) in cc.zip(vc) {
+                s0 += v[0] * x[c[0]];
+                s1 += v[1] * x[c[1]];
+            }
+            *yi = s0 + s1 + tail;
         }
     }
 }
