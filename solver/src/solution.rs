@@ -14,7 +14,9 @@ pub enum Status {
     TimeLimit,
     NumericalError,
     /// Only with a cutoff set ([`crate::QpSolver::set_cutoff`]): the dual bound reached
-    /// the cutoff, so the optimum is at least that; `x` is not a solution.
+    /// the cutoff, so the optimum is at least that; `x` is not a solution. The
+    /// objective and dual objective are that bound (f at `x`); the residuals are
+    /// not measured (NaN).
     Cutoff,
 }
 

@@ -288,3 +288,28 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// A solve stopped at its cutoff reports a valid bound: at least the cutoff,
+    /// at most the optimum; one whose cutoff lies above the optimum cannot stop.
+    #[test]
+    fn a_cutoff_stop_reports_a_valid_bound(seed in any::<u64>(), n in 1usize..25, m in 0usize..30, below in 0.0f64..1.0, above in any::<bool>()) {
+        let pl = planted::feasible(seed, n, m, n);
+        let scale = 1.0 + pl.objective.abs();
+        let cut = if above { pl.objective + 1e-3 * scale } else { pl.objective - below * scale };
+        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+        s.set_cutoff(Some(cut));
+        let sol = s.solve();
+        if above {
+            prop_assert_eq!(sol.status, Status::Optimal);
+        } else if sol.status == Status::Cutoff {
+            prop_assert!(sol.objective >= cut && sol.objective <= pl.objective + 1e-8 * scale,
+                "bound {} outside [{}, {}]", sol.objective, cut, pl.objective);
+            prop_assert!(sol.prim_res.is_nan());
+        } else {
+            prop_assert_eq!(sol.status, Status::Optimal);
+        }
+    }
+}

@@ -219,6 +219,8 @@ struct Workspace {
     changes: usize,
     /// Proximal rounds of the last solve.
     rounds: usize,
+    /// The dual bound that stopped the last solve at its cutoff (scaled units).
+    cutoff_objective: f64,
     /// The working set while `rebuild_gram` re-adds it.
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
@@ -271,6 +273,7 @@ impl Workspace {
             have_x: false,
             changes: 0,
             rounds: 0,
+            cutoff_objective: f64::NAN,
             w_prev: Vec::with_capacity(cap),
             side_prev: Vec::with_capacity(cap),
             mu_prev: Vec::with_capacity(cap),
@@ -1193,8 +1196,12 @@ impl QpSolver {
             }
             // x minimises the Lagrangian at a dual-feasible μ with C_W x = b_W, so
             // f(x) is a lower bound on the optimum: stop once it reaches the cutoff.
-            if self.eps == 0.0 && self.cutoff_scaled.is_finite() && self.scaled_objective() >= self.cutoff_scaled {
-                return Inner::Limit(Status::Cutoff);
+            if self.eps == 0.0 && self.cutoff_scaled.is_finite() {
+                let f = self.scaled_objective();
+                if f >= self.cutoff_scaled {
+                    self.ws.cutoff_objective = f;
+                    return Inner::Limit(Status::Cutoff);
+                }
             }
             // Most violated constraint (equalities first).
             self.a.matvec(&self.ws.x, &mut self.ws.ax);
@@ -1609,6 +1616,16 @@ impl QpSolver {
                 sol.z[i - m] = mu / (sc.c * sc.d[i - m]);
             }
             sol.working_set.push((i, active_bound(self.ws.side[t])));
+        }
+        if status == Status::Cutoff {
+            // Most solves inside branch and bound end here, and nobody reads the
+            // residuals of a point that is not a solution: not measured.
+            sol.objective = sc.c.recip() * self.ws.cutoff_objective + self.orig.c0;
+            sol.dual_objective = sol.objective;
+            sol.prim_res = f64::NAN;
+            sol.dual_res = f64::NAN;
+            sol.comp_res = f64::NAN;
+            return;
         }
         // Residuals on the original problem: A x = E⁻¹ Ā x̄ (only round-off apart).
         let orig = &self.orig;
