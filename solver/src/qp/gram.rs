@@ -185,19 +185,14 @@ impl Gram {
                 self.l[ii * cap + jj] += beta * self.tmp[i];
             }
         }
-        // Shift: drop row p and column p.
+        // Shift: drop row p and column p. Row i + 1 moves up to row i, its columns
+        // before p in place and those after p one to the left.
         for i in p..k - 1 {
-            let src = (i + 1) * cap;
-            let dst = i * cap;
-            // columns before p stay, columns after p move left by one.
-            for j in 0..p.min(i + 1) {
-                self.l[dst + j] = self.l[src + j];
-            }
-            for j in p..=i {
-                self.l[dst + j] = self.l[src + j + 1];
-            }
-            self.d[i] = self.d[i + 1];
+            let (src, dst) = ((i + 1) * cap, i * cap);
+            self.l.copy_within(src..src + p, dst);
+            self.l.copy_within(src + p + 1..src + i + 2, dst + p);
         }
+        self.d.copy_within(p + 1..k, p);
         self.k = k - 1;
     }
 }
