@@ -207,8 +207,7 @@ pub(crate) fn propagate(
         // Updated after a change: the box changes as we go.
         let mut act = activity(ri, vals, i, lb, ub);
         // A row the whole box satisfies bounds no column tighter than its box (a
-        // third of the visits on the planner's problems: rows a fixed binary
-        // switched off).
+        // third of the visits on Example 1's closed loop).
         if act.min_inf == 0 && act.max_inf == 0 && act.min >= l[i] && act.max <= u[i] {
             continue;
         }
@@ -267,8 +266,8 @@ pub(crate) fn propagate(
                 ub[j] = mid;
             }
             if lb[j] != old_lo || ub[j] != old_hi {
-                // Only column j's share moved (a long row, Σ κ ≥ m over the whole
-                // horizon, made the recomputation quadratic).
+                // Only column j's share moved (recomputed, the planner's observation
+                // rows, up to 21 entries on Example 1, cost quadratic time).
                 act.replace((lo, hi), contribution(a, lb[j], ub[j]));
                 ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
             }
