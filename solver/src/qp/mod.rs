@@ -622,10 +622,9 @@ impl QpSolver {
         if self.eps > 0.0 {
             return;
         }
-        let m = self.m;
         let mut changed = false;
         for j in 0..self.n {
-            let fixed = self.lo[m + j] == self.hi[m + j] && self.lo[m + j].is_finite();
+            let fixed = self.column_fixed(j);
             if fixed != self.frozen[j] {
                 self.frozen[j] = fixed;
                 changed = true;
@@ -641,17 +640,22 @@ impl QpSolver {
     /// After a change of column bounds: frozen columns that are no longer fixed
     /// thaw (refactorised at the next solve).
     fn thaw_unfixed(&mut self) {
-        let m = self.m;
-        let before = self.frozen_cols.len();
-        let (lo, hi, frozen) = (&self.lo, &self.hi, &mut self.frozen);
-        self.frozen_cols.retain(|&j| {
-            let keep = lo[m + j] == hi[m + j];
-            frozen[j] = keep;
-            keep
-        });
-        if self.frozen_cols.len() != before {
-            self.refactor_due = true;
+        let mut t = 0;
+        while t < self.frozen_cols.len() {
+            let j = self.frozen_cols[t];
+            if self.column_fixed(j) {
+                t += 1;
+            } else {
+                self.frozen[j] = false;
+                self.frozen_cols.remove(t);
+                self.refactor_due = true;
+            }
         }
+    }
+
+    /// Column j's bounds are equal (valid bounds make that value finite).
+    fn column_fixed(&self, j: usize) -> bool {
+        self.lo[self.m + j] == self.hi[self.m + j]
     }
 
     /// The current working set (what the next solve starts from), written into `out`
@@ -1079,7 +1083,7 @@ impl QpSolver {
         let m = self.m;
         for j in 0..self.n {
             let i = m + j;
-            if self.lo[i] == self.hi[i] && self.ws.pos[i] == NONE {
+            if self.column_fixed(j) && self.ws.pos[i] == NONE {
                 self.push_constraint(i, Side2::Equal, 0.0);
             }
         }
