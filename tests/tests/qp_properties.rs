@@ -75,6 +75,22 @@ fn known_loose_x_on_a_nearly_dependent_active_set() {
     println!("KNOWN FAILURE planted definite seed 6675447796486346874: x off the planted optimum by {worst:.1e} (relative) with KKT at 1e-8 and the right objective");
 }
 
+/// A draw of `warm_start_after_bound_update` (stop 16): the rows shifted by
+/// −0.38 are infeasible (CPLEX agrees). The warm restart proved it; the cold solve
+/// added a bound with a relative pivot of 3e-10, its multipliers diverged to 5e13,
+/// and the Farkas test refused them because a finite part of 20 and 100 left 4e-13
+/// on free columns. It said numerical_error.
+#[test]
+fn a_diverging_ray_with_a_finite_part_proves_infeasibility() {
+    let pl = planted::feasible(4785611981100912702, 10, 9, 10);
+    let shift = -0.3801756888041512;
+    let mut p = pl.problem.clone();
+    p.l.iter_mut().for_each(|v| *v += shift);
+    p.u.iter_mut().for_each(|v| *v += shift);
+    let mut s = QpSolver::new(&p, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 

@@ -1747,6 +1747,13 @@ fn lagrangian_dual(p: &QpProblem, sol: &Solution, ax: &[f64]) -> f64 {
 /// support `Σ u_i y_i⁺ + l_i y_i⁻ + Σ ub_j z_j⁺ + lb_j z_j⁻ < 0` (OSQP's test, both
 /// relative to ‖(y, z)‖∞). A fixed column's z_j is replaced by −(Aᵀy)_j, the best
 /// choice, as either sign is allowed there. `work` has length n.
+///
+/// A column without a finite bound on both sides is taken to lie within
+/// [`FARKAS_FAR`] times the data's largest finite bound: a certificate then says that
+/// no point that close is feasible. The multipliers of a dual method that diverges
+/// are a ray plus the finite part of where it started, so (Aᵀy + z)_j is not zero
+/// but that part over the ray (seen: 4e-13 on a ray of 5e13 with multipliers of 20
+/// and 100 from the start), and an exact test never passes.
 fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> bool {
     const EPS_INF: f64 = 1e-7;
     // Aᵀy. A frozen column's z comes from stationarity, not from the ray.
@@ -1776,20 +1783,21 @@ fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> 
         work[j] = (work[j] + z_of(j, work)) / norm;
     }
     // For feasible x, rᵀx = yᵀAx + zᵀx ≤ support with r = Aᵀy + z: a contradiction
-    // when |rᵀx| is surely below −support. Bound |rᵀx| by the box; a column without
-    // a finite box must have r_j ≈ 0.
+    // when |rᵀx| is surely below −support. Bound |rᵀx| by the box, and a column
+    // without one by the far range.
+    let largest = p.lb.iter().chain(&p.ub).chain(&p.l).chain(&p.u).filter(|v| v.is_finite()).fold(1.0f64, |a, v| a.max(v.abs()));
+    let far = FARKAS_FAR * largest;
     let mut slack = 0.0;
     for j in 0..p.n() {
-        let r = work[j].abs();
         let xm = p.lb[j].abs().max(p.ub[j].abs());
-        if xm.is_finite() {
-            slack += r * xm;
-        } else if r > 1e-13 {
-            return false;
-        }
+        slack += work[j].abs() * if xm.is_finite() { xm } else { far };
     }
     slack < -0.5 * support
 }
+
+/// How far, relative to the data's largest finite bound, [`farkas_certificate`]
+/// looks for a feasible point on a column without finite bounds.
+const FARKAS_FAR: f64 = 1e9;
 
 /// Relative residual above which an `Optimal` from the iterations is refused,
 /// measured on the original data as OSQP does: primal against max(1, ‖Ax‖, ‖x‖),
@@ -1841,5 +1849,26 @@ mod tests {
         assert!(!farkas_certificate(&two_columns(3.0, 0.0), &[-1.0], &[0.0, 1.0], &mut work));
         // ... and nothing proves a feasible problem infeasible.
         assert!(!farkas_certificate(&two_columns(1.5, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
+    }
+
+    /// `a·x0 ≥ 1` with x0 ≥ 0 unbounded above and a second row `x1 ≤ 1` (x1 free)
+    /// that sets the data's largest bound to 1.
+    fn far_point(a: f64) -> QpProblem {
+        let p = csc_from_triplets(2, 2, &[(0, 0, 1.0), (1, 1, 1.0)]).unwrap();
+        let a = csc_from_triplets(2, 2, &[(0, 0, a), (1, 1, 1.0)]).unwrap();
+        let inf = f64::INFINITY;
+        QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![1.0, -inf], vec![inf, 1.0], vec![0.0, -inf], vec![inf, inf]).unwrap()
+    }
+
+    #[test]
+    fn a_certificate_covers_free_columns_up_to_the_far_range() {
+        let mut work = [0.0; 2];
+        // x0 = −1 with a diverging ray's leftover on the free x1: y = (−1, 1e-12).
+        // Feasible points need x0 ≥ 1e12 > 1e9: proven infeasible within that range.
+        assert!(farkas_certificate(&far_point(1e-12), &[-1.0, 1e-12], &[0.0, 0.0], &mut work));
+        // At a = 1e-9 the point x0 = 1e9 is feasible and inside the range: no proof.
+        assert!(!farkas_certificate(&far_point(1e-9), &[-1.0, 0.0], &[0.0, 0.0], &mut work));
+        // The sign of z still has to match a finite bound.
+        assert!(!farkas_certificate(&far_point(1e-12), &[-1.0, 0.0], &[0.0, -1.0], &mut work));
     }
 }
