@@ -309,7 +309,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// A solve stopped at its cutoff reports a valid bound: at least the cutoff,
-    /// at most the optimum; one whose cutoff lies above the optimum cannot stop.
+    /// at most the optimum; one whose cutoff lies above the optimum cannot stop,
+    /// and one whose cutoff lies below it must.
     #[test]
     fn a_cutoff_stop_reports_a_valid_bound(seed in any::<u64>(), n in 1usize..25, m in 0usize..30, below in 0.0f64..1.0, above in any::<bool>()) {
         let pl = planted::feasible(seed, n, m, n);
@@ -325,6 +326,9 @@ proptest! {
                 "bound {} outside [{}, {}]", sol.objective, cut, pl.objective);
             prop_assert!(sol.prim_res.is_nan());
         } else {
+            // At the latest the last full step reaches a cutoff below the optimum;
+            // one at the optimum may be missed by rounding.
+            prop_assert!(below < 1e-6, "not stopped by a cutoff {} below the optimum", below * scale);
             prop_assert_eq!(sol.status, Status::Optimal);
         }
     }

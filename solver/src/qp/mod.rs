@@ -221,6 +221,11 @@ struct Workspace {
     rounds: usize,
     /// The dual bound that stopped the last solve at its cutoff (scaled units).
     cutoff_objective: f64,
+    /// The dual objective at μ = 0 for the current f (scaled units), while a cutoff
+    /// is set.
+    dual_at_zero: f64,
+    /// Scratch of length n.
+    tmp_x: Vec<f64>,
     /// The working set while `rebuild_gram` re-adds it.
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
@@ -274,6 +279,8 @@ impl Workspace {
             changes: 0,
             rounds: 0,
             cutoff_objective: f64::NAN,
+            dual_at_zero: f64::NAN,
+            tmp_x: vec![0.0; n],
             w_prev: Vec::with_capacity(cap),
             side_prev: Vec::with_capacity(cap),
             mu_prev: Vec::with_capacity(cap),
@@ -1014,6 +1021,13 @@ impl QpSolver {
             for &j in &self.frozen_cols {
                 self.ws.w0[j] = -self.lo[self.m + j];
             }
+            if self.eps == 0.0 && self.cutoff_scaled.is_finite() {
+                // The dual objective at μ = 0: f at the unconstrained minimiser −w0.
+                for j in 0..n {
+                    self.ws.tmp_x[j] = -self.ws.w0[j];
+                }
+                self.ws.dual_at_zero = objective_at(&self.p, &self.q, &self.ws.tmp_x, &mut self.ws.tmp_n);
+            }
             for t in 0..self.ws.w.len() {
                 let i = self.ws.w[t];
                 self.ws.bhat[t] = self.bound(i, self.ws.side[t]) + self.c_dot(i, &self.ws.w0);
@@ -1166,6 +1180,9 @@ impl QpSolver {
                 }
                 continue;
             }
+            // The dual objective at the full step μ* = −G⁻¹b̂: q(0) − ½ μ*ᵀb̂ (q is
+            // concave quadratic in μ with gradient −b̂ and Hessian −G at 0).
+            let dual_estimate = self.ws.dual_at_zero - 0.5 * dot(&self.ws.mu_star[..k], &self.ws.bhat[..k]);
             self.ws.mu[..k].copy_from_slice(&self.ws.mu_star[..k]);
             self.primal_from_mu();
             // Iterative refinement while x misses the working set: the residual
@@ -1200,7 +1217,11 @@ impl QpSolver {
             }
             // x minimises the Lagrangian at a dual-feasible μ with C_W x = b_W, so
             // f(x) is a lower bound on the optimum: stop once it reaches the cutoff.
-            if self.eps == 0.0 && self.cutoff_scaled.is_finite() {
+            // The estimate skips the product with P where the cutoff is surely not
+            // reached (on Example 1's closed loop it was within 1.1e-8 of f(x)
+            // relative to 1 + |f| at every one of the 10 795 steps); f(x) decides.
+            let margin = 1e-7 * (1.0 + self.cutoff_scaled.abs());
+            if self.eps == 0.0 && self.cutoff_scaled.is_finite() && dual_estimate >= self.cutoff_scaled - margin {
                 let f = self.scaled_objective();
                 if f >= self.cutoff_scaled {
                     self.ws.cutoff_objective = f;
@@ -1281,12 +1302,7 @@ impl QpSolver {
 
     /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
     fn scaled_objective(&mut self) -> f64 {
-        self.p.matvec(&self.ws.x, &mut self.ws.tmp_n);
-        let mut f = 0.0;
-        for j in 0..self.n {
-            f += self.ws.x[j] * (0.5 * self.ws.tmp_n[j] + self.q[j]);
-        }
-        f
+        objective_at(&self.p, &self.q, &self.ws.x, &mut self.ws.tmp_n)
     }
 
     /// x = −H⁻¹ (f + C_Wᵀ μ).
@@ -1741,6 +1757,12 @@ fn lagrangian_dual(p: &QpProblem, sol: &Solution, ax: &[f64]) -> f64 {
         }
     }
     if g.is_finite() { g } else { f64::NAN }
+}
+
+/// ½xᵀPx + qᵀx; `work` (length n) gets P x.
+fn objective_at(p: &Csr, q: &[f64], x: &[f64], work: &mut [f64]) -> f64 {
+    p.matvec(x, work);
+    x.iter().zip(work.iter()).zip(q).map(|((xj, pxj), qj)| xj * (0.5 * pxj + qj)).sum()
 }
 
 /// Whether (y, z) proves `l ≤ Ax ≤ u, lb ≤ x ≤ ub` infeasible: `Aᵀy + z ≈ 0` while the
