@@ -43,6 +43,13 @@ pub struct Settings {
     pub polish: bool,
     /// Ruiz equilibration passes applied before solving. `0` disables it. Default `10`.
     pub scaling_iters: usize,
+    /// A warm-started solve that ends in `numerical_error` is solved once more from
+    /// cold (within the same time limit). Near-infeasible problems can leave a
+    /// nearly dependent working set on one path that the other path avoids: seen
+    /// both ways on planted problems whose rows were shifted, one start proving
+    /// infeasibility where the other stalled. Branch and bound turns it off, as it
+    /// retries its node QPs itself. Default `true`.
+    pub cold_retry: bool,
 }
 
 impl Default for Settings {
@@ -57,6 +64,7 @@ impl Default for Settings {
             time_limit: f64::INFINITY,
             polish: true,
             scaling_iters: 10,
+            cold_retry: true,
         }
     }
 }
@@ -125,6 +133,7 @@ setter!(
     time_limit: f64,
     polish: bool,
     scaling_iters: usize,
+    cold_retry: bool,
 );
 
 impl SettingsBuilder {

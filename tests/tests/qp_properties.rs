@@ -17,10 +17,15 @@ fn matches_cold(warm: &solver::Solution, changed: &solver::QpProblem) -> Result<
     Ok(())
 }
 
+/// Residuals within `tol`; complementarity (|y_i · slack_i|) relative to the largest
+/// multiplier. A shift that makes the rows nearly inconsistent drives multipliers
+/// to 1e5, and a slack of 2e-12 then gives 3.6e-7 on the warm and the cold solve
+/// alike (seed 4299500497466771663 of `warm_start_after_bound_update`).
 fn kkt_ok(sol: &solver::Solution, tol: f64) -> Result<(), TestCaseError> {
     prop_assert!(sol.prim_res <= tol, "primal residual {:e}", sol.prim_res);
     prop_assert!(sol.dual_res <= tol, "dual residual {:e}", sol.dual_res);
-    prop_assert!(sol.comp_res <= tol, "complementarity {:e}", sol.comp_res);
+    let multipliers = sol.y.iter().chain(&sol.z).fold(1.0f64, |a, v| a.max(v.abs()));
+    prop_assert!(sol.comp_res <= tol * multipliers, "complementarity {:e} (largest multiplier {:e})", sol.comp_res, multipliers);
     Ok(())
 }
 
@@ -88,6 +93,22 @@ fn a_diverging_ray_with_a_finite_part_proves_infeasibility() {
     p.l.iter_mut().for_each(|v| *v += shift);
     p.u.iter_mut().for_each(|v| *v += shift);
     let mut s = QpSolver::new(&p, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+}
+
+/// A draw of `warm_start_after_bound_update` (stop 17): rows shifted by +0.31 make
+/// the problem infeasible. The cold solve proves it; the hot restart from the
+/// first optimum reached a nearly dependent working set and ended in
+/// numerical_error (multipliers 7e6, no certificate). `cold_retry` (the default)
+/// solves it again from cold.
+#[test]
+fn a_hot_restart_that_fails_is_solved_again_cold() {
+    let pl = planted::feasible(11070268523621181696, 7, 8, 7);
+    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::Optimal);
+    let l: Vec<f64> = pl.problem.l.iter().map(|v| v + 0.31037012653176843).collect();
+    let u: Vec<f64> = pl.problem.u.iter().map(|v| v + 0.31037012653176843).collect();
+    s.update_bounds(Some(&l), Some(&u), None, None).unwrap();
     assert_eq!(s.solve().status, Status::PrimalInfeasible);
 }
 

@@ -246,7 +246,7 @@ impl MiqpSolver {
         let elim = Elimination::new(problem, problem.a.val(), &problem.l, &problem.u, false)?;
         let mut relax = problem.clone();
         relax.kinds = vec![VarKind::Continuous; n];
-        let qp = QpSolver::new_relaxation(&relax, settings.qp)?;
+        let qp = QpSolver::new_relaxation(&relax, crate::Settings { cold_retry: false, ..settings.qp })?;
         let mut s = Self {
             settings,
             n,

@@ -197,6 +197,8 @@ impl MiqpSolver {
         relax.kinds = alloc::vec![VarKind::Continuous; nq];
         let mut qp_settings = self.settings.qp;
         qp_settings.time_limit = f64::INFINITY;
+        // The node QPs' retries are `solve_relaxation_retrying`'s.
+        qp_settings.cold_retry = false;
         // A node QP that has not converged after as many iterations as it has
         // columns and rows is stalling on round-off (small ε): stop it early and
         // let the retries (cold, then a larger ε) take over. Uncapped, one such node

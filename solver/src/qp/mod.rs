@@ -979,8 +979,14 @@ impl QpSolver {
     /// Solve; time limits are measured with `clock`.
     pub fn solve_with_clock(&mut self, clock: &dyn Clock) -> &Solution {
         let t0 = clock.now_s();
+        let warm = !self.ws.w.is_empty() || self.ws.have_x;
         let (status, iters) = self.run(clock, t0);
         self.finish(status, iters);
+        if warm && self.settings.cold_retry && self.sol.status == Status::NumericalError {
+            self.reset_warm_start();
+            let (status, more) = self.run(clock, t0);
+            self.finish(status, iters + more);
+        }
         self.sol.solve_time_s = clock.now_s() - t0;
         &self.sol
     }
