@@ -169,6 +169,9 @@ pub(crate) enum Propagation {
     Infeasible,
 }
 
+/// The least part of a continuous column's range that a propagated bound must cut.
+const MIN_RANGE_CUT: f64 = 1e-2;
+
 /// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u` until nothing changes, visiting
 /// only rows that hold a column whose bound changed (starting from `seed`), and at
 /// most `passes`·m rows in all. Integer bounds are rounded inward. Continuous bounds
@@ -242,12 +245,22 @@ pub(crate) fn propagate(
                     tightened += 1;
                 }
             } else {
-                // Only changes that matter, with a margin against round-off. An
-                // infinite bound takes any finite one (the relative test would be
-                // ∞ − ∞ = NaN there, and no free column was ever bounded).
+                // Only changes that matter, with a margin against round-off: at
+                // least 1 % of the column's finite range (SCIP's presolve asks 5 %),
+                // and 1e-7 of the bound. Smaller steps ran on through the dynamics
+                // rows, each a few rows further; cutting them off took 2.6–2.9 % of
+                // the instructions of both closed loops and of a 10-case Monte
+                // Carlo, with the same outcomes. An infinite bound takes any finite
+                // one (the relative test would be ∞ − ∞ = NaN there, and no free
+                // column was ever bounded).
                 let margin = |v: f64| 1e-9 * v.abs().max(1.0);
-                let lower = |old: f64| old == f64::NEG_INFINITY || new_lo - margin(new_lo) > old + 1e-7 * old.abs().max(1.0);
-                let upper = |old: f64| old == f64::INFINITY || new_hi + margin(new_hi) < old - 1e-7 * old.abs().max(1.0);
+                let range = ub[j] - lb[j];
+                let step = |old: f64| {
+                    let least = 1e-7 * old.abs().max(1.0);
+                    if range.is_finite() { least.max(MIN_RANGE_CUT * range) } else { least }
+                };
+                let lower = |old: f64| old == f64::NEG_INFINITY || new_lo - margin(new_lo) > old + step(old);
+                let upper = |old: f64| old == f64::INFINITY || new_hi + margin(new_hi) < old - step(old);
                 if new_lo.is_finite() && lower(lb[j]) {
                     lb[j] = new_lo - margin(new_lo);
                 }
