@@ -224,7 +224,7 @@ struct Workspace {
     /// The dual objective at μ = 0 for the current f (scaled units), while a cutoff
     /// is set.
     dual_at_zero: f64,
-    /// Scratch of length n.
+    /// The unconstrained minimiser that `dual_at_zero` is evaluated at.
     tmp_x: Vec<f64>,
     /// The working set while `rebuild_gram` re-adds it.
     w_prev: Vec<usize>,
@@ -1776,9 +1776,9 @@ fn objective_at(p: &Csr, q: &[f64], x: &[f64], work: &mut [f64]) -> f64 {
 /// relative to ‖(y, z)‖∞). A fixed column's z_j is replaced by −(Aᵀy)_j, the best
 /// choice, as either sign is allowed there. `work` has length n.
 ///
-/// A column without a finite bound on both sides is taken to lie within
-/// [`FARKAS_FAR`] times the data's largest finite bound: a certificate then says that
-/// no point that close is feasible. The multipliers of a dual method that diverges
+/// A column with an infinite bound is taken to lie within [`FARKAS_FAR`] times the
+/// data's largest finite bound: a certificate then says that no point that close is
+/// feasible. The multipliers of a dual method that diverges
 /// are a ray plus the finite part of where it started, so (Aᵀy + z)_j is not zero
 /// but that part over the ray (seen: 4e-13 on a ray of 5e13 with multipliers of 20
 /// and 100 from the start), and an exact test never passes.
