@@ -248,7 +248,7 @@ pub(crate) fn propagate(
                 // Only changes that matter, with a margin against round-off: at
                 // least 1 % of the column's finite range (SCIP's presolve asks 5 %),
                 // and 1e-7 of the bound. Smaller steps ran on through the dynamics
-                // rows, each a few rows further; cutting them off took 2.6–2.9 % of
+                // rows, each a few rows further; cutting them off took 2.5–2.9 % of
                 // the instructions of both closed loops and of a 10-case Monte
                 // Carlo, with the same outcomes. An infinite bound takes any finite
                 // one (the relative test would be ∞ − ∞ = NaN there, and no free

@@ -43,6 +43,14 @@
 //!   bound, is smaller by as many members. On the planner's Example 1 loop the
 //!   binaries presolve fixes took a third of the root working set.
 //!
+//! # When the iterations end without a verdict
+//!
+//! A nearly dependent working set can stall the method on a (nearly) infeasible
+//! problem. Then the multipliers, which diverge along the dual ray, are tested as a
+//! Farkas certificate on the original data (`farkas_certificate`), and a hot restart
+//! that still ends in `numerical_error` is solved once more from cold
+//! ([`Settings::cold_retry`]).
+//!
 //! Data are equilibrated (Ruiz) first; all residuals in [`Solution`] are measured on
 //! the original, unscaled data after the solve.
 
