@@ -112,6 +112,71 @@ fn a_hot_restart_that_fails_is_solved_again_cold() {
     assert_eq!(s.solve().status, Status::PrimalInfeasible);
 }
 
+/// The rows of a planted problem shifted by 1.6e-6, all bounds clipped to ±10: a
+/// row that depends on the working set contradicts it by 3.9e-6 (over a scale of
+/// 2.4), below `FARKAS_GAP`. CPLEX (feasibility tolerance 1e-6 and 1e-9) finds it
+/// infeasible. The dependency ray, checked on the original data, proves it.
+#[test]
+fn a_small_contradiction_of_a_dependent_row_proves_infeasibility() {
+    let mut p = shifted_rows(11009514863371195742, 6, 5, 1.6e-6);
+    p.lb.iter_mut().for_each(|v| *v = v.max(-10.0));
+    p.ub.iter_mut().for_each(|v| *v = v.min(10.0));
+    let mut s = QpSolver::new(&p, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+}
+
+/// The same problem with its unbounded columns: the ray is no certificate there
+/// (rounding in Aᵀy + z over the far range outweighs the gap), and the point
+/// violates the dependent row by 3.4e-6, within `ACCEPT_TOL` of a scale of 6.4.
+/// Warm (from the unshifted optimum) and cold alike, it must not be called optimal.
+#[test]
+fn a_point_that_breaks_a_row_set_aside_as_redundant_is_not_optimal() {
+    let pl = planted::feasible(11009514863371195742, 6, 5, 6);
+    let p = shifted_rows(11009514863371195742, 6, 5, 1.6e-6);
+    let mut cold = QpSolver::new(&p, Settings::default()).unwrap();
+    let cold = cold.solve().status;
+    let mut warm = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    assert_eq!(warm.solve().status, Status::Optimal);
+    warm.update_bounds(Some(&p.l), Some(&p.u), None, None).unwrap();
+    let warm = warm.solve().status;
+    for status in [cold, warm] {
+        assert!(matches!(status, Status::PrimalInfeasible | Status::NumericalError), "got {status}");
+    }
+}
+
+/// A draw of `warm_start_after_q_update` (stop 17): three nearly dependent
+/// equalities carry multipliers of 1e4, and the hot restart's residual of 4e-12
+/// on them left its objective 4.4e-8 (1.2e-8 relative) above the cold solve's.
+#[test]
+fn a_hot_restart_on_nearly_dependent_equalities_keeps_the_objective() {
+    let (first, warm, changed) = hot_restart_after_q_update(531331921109464748, 4, 18);
+    assert_eq!((first, warm.status), (Status::Optimal, Status::Optimal));
+    let mut cold = QpSolver::new(&changed, Settings::default()).unwrap();
+    let cold = cold.solve();
+    assert!((warm.objective - cold.objective).abs() <= 1e-10 * (1.0 + cold.objective.abs()), "warm {} vs cold {}", warm.objective, cold.objective);
+}
+
+/// The draw of `warm_start_after_q_update`: solve the planted problem, move q by up
+/// to ±0.3 and restart hot. The first solve's status, the restart, the new problem.
+fn hot_restart_after_q_update(seed: u64, n: usize, m: usize) -> (Status, solver::Solution, solver::QpProblem) {
+    let pl = planted::feasible(seed, n, m, n);
+    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    let first = s.solve().status;
+    let mut rng = planted::Rng::new(seed ^ 7);
+    let mut changed = pl.problem.clone();
+    changed.q.iter_mut().for_each(|v| *v += rng.range(-0.3, 0.3));
+    s.update_q(&changed.q).unwrap();
+    (first, s.solve().clone(), changed)
+}
+
+/// A planted feasible problem with every row's bounds moved by `shift`.
+fn shifted_rows(seed: u64, n: usize, m: usize, shift: f64) -> solver::QpProblem {
+    let mut p = planted::feasible(seed, n, m, n).problem;
+    p.l.iter_mut().for_each(|v| *v += shift);
+    p.u.iter_mut().for_each(|v| *v += shift);
+    p
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
@@ -189,16 +254,8 @@ proptest! {
     /// A hot restart after changing q solves the new problem exactly as a cold solve.
     #[test]
     fn warm_start_after_q_update(seed in any::<u64>(), n in 1usize..20, m in 0usize..20) {
-        let pl = planted::feasible(seed, n, m, n);
-        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
-        let first = s.solve().clone();
-        prop_assert_eq!(first.status, Status::Optimal);
-        let mut rng = planted::Rng::new(seed ^ 7);
-        let q2: Vec<f64> = pl.problem.q.iter().map(|v| v + rng.range(-0.3, 0.3)).collect();
-        s.update_q(&q2).unwrap();
-        let warm = s.solve().clone();
-        let mut changed = pl.problem.clone();
-        changed.q = q2;
+        let (first, warm, changed) = hot_restart_after_q_update(seed, n, m);
+        prop_assert_eq!(first, Status::Optimal);
         matches_cold(&warm, &changed)?;
     }
 }

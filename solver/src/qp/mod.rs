@@ -51,6 +51,12 @@
 //! that still ends in `numerical_error` is solved once more from cold
 //! ([`Settings::cold_retry`]).
 //!
+//! A violated row that depends on the working set is a certificate when its bounds
+//! contradict the members' by 1e-5 (relative); below that gap its ray is checked on
+//! the original data. A row set aside as redundant that the final point still
+//! violates by more than 100 primal tolerances makes the result `numerical_error`,
+//! not optimal.
+//!
 //! Data are equilibrated (Ruiz) first; all residuals in [`Solution`] are measured on
 //! the original, unscaled data after the solve.
 
@@ -102,9 +108,9 @@ enum Added {
 
 /// Why the inner active-set loop stopped.
 enum Inner {
-    /// No violated constraint; `clean` is false if some constraint sat out (skipped)
-    /// and is still violated.
-    Converged { clean: bool },
+    /// No violated constraint but those that sat out (skipped): `set_aside` is
+    /// the largest violation among them over its primal tolerance (0 if none).
+    Converged { set_aside: f64 },
     Infeasible,
     Limit(Status),
 }
@@ -238,6 +244,9 @@ struct Workspace {
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
     mu_prev: Vec<f64>,
+    /// μ and x before a refinement round that may be undone.
+    refine_mu: Vec<f64>,
+    refine_x: Vec<f64>,
     /// Projected-CG vectors.
     cg_r: Vec<f64>,
     cg_g: Vec<f64>,
@@ -248,6 +257,13 @@ struct Workspace {
 }
 
 const NONE: usize = usize::MAX;
+/// How many primal tolerances a row that sat out as redundant may stay violated
+/// by at the end of the iterations (without the proximal term) for the point to
+/// count as optimal.
+const SET_ASIDE_LIMIT: f64 = 100.0;
+/// Largest |μ_t r_t| (scaled units, relative to 1 + |f|) that
+/// `refine_heavy_members` leaves alone.
+const REFINE_TARGET: f64 = 1e-10;
 /// Relative gap of the bounds that makes a dependent row's Farkas ray an
 /// infeasibility certificate. Measured on Maros–Mészáros: at 1e-7 and 1e-6, rounding
 /// gaps made QSCFXM1/QSCFXM2 "infeasible"; a smaller true gap now ends in an honest
@@ -292,6 +308,8 @@ impl Workspace {
             w_prev: Vec::with_capacity(cap),
             side_prev: Vec::with_capacity(cap),
             mu_prev: Vec::with_capacity(cap),
+            refine_mu: vec![0.0; cap],
+            refine_x: vec![0.0; n],
             cg_r: vec![0.0; n],
             cg_g: vec![0.0; n],
             cg_d: vec![0.0; n],
@@ -584,7 +602,20 @@ impl QpSolver {
     /// Is value r of constraint i outside its bounds by more than the tolerance?
     #[inline]
     fn violates(&self, i: usize, r: f64) -> bool {
-        r > self.hi[i] + self.ptol(i, self.hi[i]) || r < self.lo[i] - self.ptol(i, self.lo[i])
+        self.violation_over_tolerance(i, r) > 1.0
+    }
+
+    /// How far value r of constraint i lies outside its bounds, in primal
+    /// tolerances (0 inside).
+    fn violation_over_tolerance(&self, i: usize, r: f64) -> f64 {
+        let (lo, hi) = (self.lo[i], self.hi[i]);
+        if r > hi {
+            (r - hi) / self.ptol(i, hi)
+        } else if r < lo {
+            (lo - r) / self.ptol(i, lo)
+        } else {
+            0.0
+        }
     }
 
     /// The bound of constraint i less the frozen columns' share of its activity
@@ -1048,23 +1079,29 @@ impl QpSolver {
             }
             self.ws.rounds = round + 1;
             let changes_before = self.ws.changes;
-            let clean = match self.inner(clock, t0, &mut iters) {
-                Inner::Converged { clean } => clean,
+            let set_aside = match self.inner(clock, t0, &mut iters) {
+                Inner::Converged { set_aside } => set_aside,
                 Inner::Infeasible => return (Status::PrimalInfeasible, iters),
                 Inner::Limit(s) => return (s, iters),
             };
             self.ws.have_x = true;
             if !prox {
-                // A constraint that sat out may still be violated by more than the
-                // (tight) working tolerance; `finish` accepts the point only if the
-                // original data confirm it to ACCEPT_TOL, and says numerical_error
-                // otherwise.
-                let _ = clean;
                 // The scan that found nothing violated multiplied this very x̄.
                 self.ws.ax_final = true;
+                // A row that sat out as redundant but is still clearly violated had
+                // bounds that contradict by less than FARKAS_GAP: maybe rounding,
+                // maybe a problem infeasible by that little (seed
+                // 11009514863371195742 of `warm_start_after_bound_update`: 3.4e-6
+                // over a scale of 6.4, within ACCEPT_TOL, and CPLEX finds it
+                // infeasible). Not optimal. Just past the tolerance (1.3 times, seed
+                // 5903630965961691631 of `warm_start_after_q_update`) is rounding.
+                if set_aside > SET_ASIDE_LIMIT {
+                    return (Status::NumericalError, iters);
+                }
                 return (Status::Optimal, iters);
             }
             // A settled working set: solve the original problem on it exactly.
+            let clean = set_aside <= 1.0;
             if self.settings.polish && clean && round > 0 && self.ws.changes == changes_before {
                 match self.solve_on_working_set() {
                     Face::Optimal => {
@@ -1203,14 +1240,18 @@ impl QpSolver {
             // r = b_W − C_W x gives δμ = −G⁻¹r. With H = P + εI, H⁻¹ is large and
             // errors in μ are amplified in x; unrefined, dependent rows look violated.
             let mut last = f64::INFINITY;
+            // Largest |μ_t r_t| at the final x (unknown after a last update).
+            let mut heavy = f64::INFINITY;
             for _ in 0..3 {
                 let mut rmax = 0.0f64;
+                heavy = 0.0;
                 for t in 0..k {
                     let i = self.ws.w[t];
                     let b = self.bound(i, self.ws.side[t]);
                     let r = b - self.c_dot(i, &self.ws.x);
                     self.ws.mu_star[t] = r;
                     rmax = rmax.max(r.abs() / self.ptol(i, b));
+                    heavy = heavy.max((r * self.ws.mu[t]).abs());
                 }
                 // Done when every residual is a tenth of its primal tolerance, or
                 // when a round no longer halves it: round-off sets the floor then.
@@ -1223,6 +1264,7 @@ impl QpSolver {
                     break;
                 }
                 last = rmax;
+                heavy = f64::INFINITY;
                 self.ws.gram.solve(&mut self.ws.mu_star[..k]);
                 for t in 0..k {
                     self.ws.mu[t] -= self.ws.mu_star[t];
@@ -1280,19 +1322,20 @@ impl QpSolver {
                 }
             }
             if best == NONE {
-                let mut clean = true;
+                if heavy > REFINE_TARGET && self.refine_heavy_members() {
+                    self.a.matvec(&self.ws.x, &mut self.ws.ax);
+                }
+                let mut set_aside = 0.0f64;
                 if skipped {
                     for i in 0..m + n {
                         if self.ws.skip[i] {
                             let r = if i < m { self.ws.ax[i] } else { self.ws.x[i - m] };
-                            if self.violates(i, r) {
-                                clean = false;
-                            }
+                            set_aside = set_aside.max(self.violation_over_tolerance(i, r));
                         }
                     }
                     self.ws.skip.iter_mut().for_each(|v| *v = false);
                 }
-                return Inner::Converged { clean };
+                return Inner::Converged { set_aside };
             }
             // A constraint added again and again in one call is part of a degenerate
             // exchange cycle (two rows dependent modulo the working set): sit it out.
@@ -1312,6 +1355,58 @@ impl QpSolver {
                 }
             }
         }
+    }
+
+    /// At convergence, refine μ where a member's multiplier times its residual
+    /// could move the objective: the loop accepts a residual of a tenth of the
+    /// primal tolerance, which nearly dependent members with multipliers of 1e4
+    /// turn into an objective 4.4e-8 off (seed 531331921109464748 of
+    /// `warm_start_after_q_update`). A round counts only if it shrinks both that
+    /// product and the residuals; on an ill-conditioned Gram (QPCBOEI2) one round
+    /// made the residuals 600 times the tolerance, and is undone. Whether x moved.
+    fn refine_heavy_members(&mut self) -> bool {
+        let k = self.ws.w.len();
+        let (mut worst, mut rmax) = self.member_residuals();
+        if worst <= REFINE_TARGET {
+            return false;
+        }
+        let target = REFINE_TARGET * (1.0 + self.scaled_objective().abs());
+        let mut moved = false;
+        for _ in 0..3 {
+            if worst <= target {
+                break;
+            }
+            self.ws.refine_mu[..k].copy_from_slice(&self.ws.mu[..k]);
+            self.ws.refine_x.copy_from_slice(&self.ws.x);
+            self.ws.gram.solve(&mut self.ws.mu_star[..k]);
+            for t in 0..k {
+                self.ws.mu[t] -= self.ws.mu_star[t];
+            }
+            self.primal_from_mu();
+            let (w, r) = self.member_residuals();
+            if w > 0.5 * worst || r > rmax {
+                self.ws.mu[..k].copy_from_slice(&self.ws.refine_mu[..k]);
+                self.ws.x.copy_from_slice(&self.ws.refine_x);
+                break;
+            }
+            (worst, rmax, moved) = (w, r, true);
+        }
+        moved
+    }
+
+    /// The working set's residuals r = b_W − C_W x, left in `mu_star`: the largest
+    /// |μ_t r_t|, and the largest |r_t| over its primal tolerance.
+    fn member_residuals(&mut self) -> (f64, f64) {
+        let (mut worst, mut rmax) = (0.0f64, 0.0f64);
+        for t in 0..self.ws.w.len() {
+            let i = self.ws.w[t];
+            let b = self.bound(i, self.ws.side[t]);
+            let r = b - self.c_dot(i, &self.ws.x);
+            self.ws.mu_star[t] = r;
+            worst = worst.max((r * self.ws.mu[t]).abs());
+            rmax = rmax.max(r.abs() / self.ptol(i, b));
+        }
+        (worst, rmax)
     }
 
     /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
@@ -1404,7 +1499,10 @@ impl QpSolver {
                         // A contradiction is a certificate when c_j is a combination;
                         // with a full working set (k = n) it always is.
                         if k == n || self.is_combination(j, k) {
-                            return if contradict { Added::Infeasible } else { Added::Redundant };
+                            // Below the gap, a contradiction may still be real: the
+                            // ray, checked on the original data, decides.
+                            let real = contradict || (sgn * (comb - bj) > 0.0 && self.ray_is_certificate(j, sgn, k));
+                            return if real { Added::Infeasible } else { Added::Redundant };
                         }
                         // A tiny but genuine pivot: the row is needed, add it with that
                         // pivot (the add-count guard in `inner` stops any cycling).
@@ -1426,6 +1524,33 @@ impl QpSolver {
                 }
             }
         }
+    }
+
+    /// Whether the dependency ray of `j` (μ_j = sgn, μ_W = −sgn·α, as left in
+    /// `alpha` for the first `k` members) is a Farkas certificate of the original
+    /// problem. Rare (a dependent row whose bounds contradict by less than
+    /// [`FARKAS_GAP`]), so it may take O(nnz(A)); the solution's y and z serve as
+    /// scratch, as `finish` rewrites them.
+    fn ray_is_certificate(&mut self, j: usize, sgn: f64, k: usize) -> bool {
+        let m = self.m;
+        let sc = &self.scaling;
+        let (y, z) = (&mut self.sol.y, &mut self.sol.z);
+        y.iter_mut().for_each(|v| *v = 0.0);
+        z.iter_mut().for_each(|v| *v = 0.0);
+        // Original units as in `finish`: y_i = μ e_i / c, z_j = μ / (c d_j); the
+        // common 1/c drops out of the test.
+        let mut put = |i: usize, mu: f64| {
+            if i < m {
+                y[i] += mu * sc.e[i];
+            } else {
+                z[i - m] += mu / sc.d[i - m];
+            }
+        };
+        put(j, sgn);
+        for t in 0..k {
+            put(self.ws.w[t], -sgn * self.ws.alpha[t]);
+        }
+        farkas_certificate(&self.orig, &self.sol.y, &self.sol.z, &mut self.ws.tmp_n)
     }
 
     /// Projection for the CG below: g = H⁻¹(r − C_Wᵀv) with C_W g = 0, i.e.
