@@ -220,19 +220,35 @@ fn quadobj_and_qmatrix_give_the_same_p() {
 }
 
 #[test]
-fn objective_row_need_not_be_first_and_extra_n_rows_are_dropped() {
+fn objective_row_need_not_be_first_and_extra_n_rows_are_free_rows() {
     let m = free(
-        "* comment\n\nNAME t\nROWS\n L c\n N cost\n N other\n G d\nCOLUMNS\n x c 1 cost 5\n x other 9 d 2\nRHS\n B other 4 d 1\nRANGES\nBOUNDS\nENDATA\ntrailing junk is ignored\n",
+        "* comment\n\nNAME t\nROWS\n L c\n N cost\n N other\n G d\nCOLUMNS\n x c 1 cost 5\n x other 9 d 2\nRHS\n B other 4 d 1\nRANGES\n R other 3\nBOUNDS\nENDATA\ntrailing junk is ignored\n",
     );
     assert_eq!(m.objective_name, "cost");
-    assert_eq!(m.row_names, ["c", "d"]);
+    assert_eq!(m.row_names, ["c", "other", "d"]);
     assert_eq!(m.problem.q, vec![5.0]);
-    assert_eq!(dense(&m.problem.a), vec![vec![1.0], vec![2.0]]);
-    assert_eq!(m.problem.l, vec![-INF, 1.0]);
+    assert_eq!(dense(&m.problem.a), vec![vec![1.0], vec![9.0], vec![2.0]]);
+    // The free row's RHS and RANGES entries are ignored.
+    assert_eq!((m.problem.l.clone(), m.problem.u.clone()), (vec![-INF, -INF, 1.0], vec![0.0, INF, INF]));
     assert_eq!(m.problem.c0, 0.0);
-    // OBJNAME picks another N row.
+    // OBJNAME picks another N row; the first becomes a free row.
     let m = free("OBJNAME other\nROWS\n N cost\n N other\nCOLUMNS\n x cost 5 other 9\nENDATA\n");
     assert_eq!((m.objective_name.as_str(), m.problem.q[0]), ("other", 9.0));
+    assert_eq!((m.row_names.clone(), m.problem.l.clone(), m.problem.u.clone()), (vec!["cost".to_string()], vec![-INF], vec![INF]));
+}
+
+/// A free row is written as an N row (CPLEX refuses an RHS of `Inf`) and reads back
+/// as the same free row.
+#[test]
+fn a_free_row_is_written_as_an_n_row() {
+    let m = free("ROWS\n N obj\n N f\n L c\nCOLUMNS\n x obj 1 f 2\n x c 3\nRHS\n B c 4\nENDATA\n");
+    let text = write_string(&m, Format::Free).unwrap();
+    assert!(!text.contains("Inf"), "{text}");
+    assert!(text.lines().any(|l| l.split_whitespace().collect::<Vec<_>>() == ["N", "f"]), "{text}");
+    let back = free(&text);
+    assert_eq!(back.row_names, m.row_names);
+    assert_eq!((back.problem.l.clone(), back.problem.u.clone()), (vec![-INF, -INF], vec![INF, 4.0]));
+    assert_eq!(dense(&back.problem.a), dense(&m.problem.a));
 }
 
 #[test]

@@ -33,7 +33,9 @@
 //!   minimisation; [`MpsModel::maximize`] records it and the writer undoes it.
 //! * `OBJNAME` (optional): which N row is the objective (default: the first N row).
 //! * `ROWS`: `N`, `L`, `G`, `E`. The objective N row need not be first. Further N rows
-//!   are dropped, with their COLUMNS, RHS and RANGES entries.
+//!   are free rows (`−∞ < a'x < +∞`) with their COLUMNS entries; RHS and RANGES
+//!   entries on them are ignored. (CPLEX and HiGHS drop such rows, which leaves the
+//!   same problem with fewer rows.)
 //! * `COLUMNS`: a column's entries must be contiguous. `'MARKER'` lines with
 //!   `'INTORG'`/`'INTEND'` make the columns between them integer.
 //! * `RHS`: default 0. The RHS of the objective row gives **c0 = −value**.
@@ -75,7 +77,8 @@
 //! markers), RHS (including `−c0` on the objective row), RANGES, BOUNDS (only
 //! non-default ones, but integer columns always get explicit bounds), QUADOBJ (lower
 //! triangle) and ENDATA. Numbers are the shortest text that reads back exactly
-//! (`{:?}` of f64). A free row (`−∞ < a'x < +∞`) is an L row with RHS `Inf`.
+//! (`{:?}` of f64). A free row (`−∞ < a'x < +∞`) is an N row after the objective
+//! (CPLEX cannot read an RHS of `Inf`).
 //!
 //! Reading the output back gives the same model. Where that is impossible the writer
 //! refuses with an error (as [`Error::Io`], since the crate has no dedicated variant):

@@ -41,14 +41,14 @@ enum RowType {
     L,
     G,
     E,
+    /// An N row other than the objective: a free row, −∞ < a'x < +∞.
+    N,
 }
 
 /// What a name in the ROWS section refers to.
 #[derive(Debug, Clone, Copy)]
 enum RowRef {
     Objective,
-    /// An N row other than the objective: its entries are ignored.
-    Dropped,
     Constraint(usize),
 }
 
@@ -434,24 +434,20 @@ impl Parser {
             return Err(format!("row '{name}' is declared twice"));
         }
         let t = match kind {
-            "N" | "n" => None,
-            "L" | "l" => Some(RowType::L),
-            "G" | "g" => Some(RowType::G),
-            "E" | "e" => Some(RowType::E),
+            "N" | "n" => RowType::N,
+            "L" | "l" => RowType::L,
+            "G" | "g" => RowType::G,
+            "E" | "e" => RowType::E,
             other => return Err(format!("row type '{other}' of row '{name}' is not N, L, G or E")),
         };
+        let objective = t == RowType::N && self.objective.is_none() && self.objname.as_deref().is_none_or(|o| o == name);
         let r = match t {
-            None => {
-                let wanted = self.objname.as_deref().is_none_or(|o| o == name);
-                if self.objective.is_none() && wanted {
-                    self.objective = Some(name.to_string());
-                    RowRef::Objective
-                } else {
-                    RowRef::Dropped
-                }
+            _ if objective => {
+                self.objective = Some(name.to_string());
+                RowRef::Objective
             }
-            Some(t) => {
-                if self.objname.as_deref() == Some(name) {
+            t => {
+                if t != RowType::N && self.objname.as_deref() == Some(name) {
                     return Err(format!("OBJNAME names row '{name}', which is not an N row"));
                 }
                 self.row_names.push(name.to_string());
@@ -528,7 +524,6 @@ impl Parser {
                 return Err(format!("coefficient of column '{col}' in row '{row}' is {v}; it must be finite"));
             }
             match r {
-                RowRef::Dropped => {}
                 RowRef::Objective => {
                     if core::mem::replace(&mut self.q_given[j], true) {
                         return Err(format!("duplicate entry for column '{col}' in objective row '{row}'"));
@@ -618,7 +613,7 @@ impl Parser {
             let v = parse_number(value)?;
             let at = At { value: v, line: self.line_no };
             match (self.section, r) {
-                (_, RowRef::Dropped) | (Section::Ranges, RowRef::Objective) => {}
+                (Section::Ranges, RowRef::Objective) => {}
                 (_, RowRef::Objective) => {
                     if !v.is_finite() {
                         return Err(format!("RHS of objective row '{row}' is {v}; the objective constant must be finite"));
@@ -790,6 +785,7 @@ impl Parser {
                 (RowType::G, Some(r)) => (rhs, rhs + r.abs()),
                 (RowType::E, Some(r)) if r >= 0.0 => (rhs, rhs + r),
                 (RowType::E, Some(r)) => (rhs + r, rhs),
+                (RowType::N, _) => (f64::NEG_INFINITY, f64::INFINITY),
             };
             if !bounds_ok(lo, hi) {
                 let line = self.rhs[i].map_or(0, |a| a.line).max(self.ranges[i].map_or(0, |a| a.line));

@@ -23,7 +23,9 @@ enum RowOut {
     E(f64),
     L(f64),
     G(f64),
-    /// `l = -inf, u = +inf`: an L row with RHS +Inf (a further N row would be dropped).
+    /// `l = -inf, u = +inf`: an N row after the objective. Our reader keeps it as a
+    /// free row; CPLEX and HiGHS drop it, which leaves the same problem. (CPLEX 22
+    /// refuses an RHS of `Inf`, the way this was written before.)
     Free,
     Ranged(RangeEncoding, f64, f64),
 }
@@ -82,7 +84,8 @@ pub(super) fn write(model: &MpsModel, format: Format) -> Result<String, Error> {
     for (name, r) in model.row_names.iter().zip(&rows) {
         let t = match r {
             RowOut::E(_) => "E",
-            RowOut::L(_) | RowOut::Free | RowOut::Ranged(RangeEncoding::FromUpper { .. }, ..) => "L",
+            RowOut::Free => "N",
+            RowOut::L(_) | RowOut::Ranged(RangeEncoding::FromUpper { .. }, ..) => "L",
             RowOut::G(_) | RowOut::Ranged(RangeEncoding::FromLower { .. }, ..) => "G",
         };
         w.row(t, name);
@@ -122,7 +125,7 @@ pub(super) fn write(model: &MpsModel, format: Format) -> Result<String, Error> {
     for (name, r) in model.row_names.iter().zip(&rows) {
         let rhs = match *r {
             RowOut::E(v) | RowOut::L(v) | RowOut::G(v) => v,
-            RowOut::Free => f64::INFINITY,
+            RowOut::Free => 0.0,
             RowOut::Ranged(RangeEncoding::FromLower { .. }, l, _) => l,
             RowOut::Ranged(RangeEncoding::FromUpper { .. }, _, u) => u,
         };
