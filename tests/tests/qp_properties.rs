@@ -169,6 +169,21 @@ fn hot_restart_after_q_update(seed: u64, n: usize, m: usize) -> (Status, solver:
     (first, s.solve().clone(), changed)
 }
 
+/// A draw of `warm_start_after_bound_update` (stop 17): the hot restart proves the
+/// shifted rows infeasible (CPLEX agrees at a shift of 0.148); the cold solve
+/// cycled through degenerate exchanges, set rows aside and ended in
+/// numerical_error. `cold_retry` solves it once more with Bland's rule from the
+/// start, which proves it.
+#[test]
+fn a_cold_solve_stuck_in_a_degenerate_cycle_is_retried_with_blands_rule() {
+    let p = shifted_rows(12118579176585913101, 4, 18, 0.14805301413658192);
+    let mut s = QpSolver::new(&p, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+    let once = Settings::builder().cold_retry(false).build().unwrap();
+    let mut s = QpSolver::new(&p, once).unwrap();
+    assert_eq!(s.solve().status, Status::NumericalError, "the first attempt no longer fails: this test no longer covers the retry");
+}
+
 /// A planted feasible problem with every row's bounds moved by `shift`.
 fn shifted_rows(seed: u64, n: usize, m: usize, shift: f64) -> solver::QpProblem {
     let mut p = planted::feasible(seed, n, m, n).problem;

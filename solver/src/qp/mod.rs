@@ -47,8 +47,9 @@
 //!
 //! A nearly dependent working set can stall the method on a (nearly) infeasible
 //! problem. Then the multipliers, which diverge along the dual ray, are tested as a
-//! Farkas certificate on the original data (`farkas_certificate`), and a hot restart
-//! that still ends in `numerical_error` is solved once more from cold
+//! Farkas certificate on the original data (`farkas_certificate`). A hot restart
+//! that still ends in `numerical_error` is solved once more from cold, and a cold
+//! solve that does, once more with Bland's rule from the start
 //! ([`Settings::cold_retry`]).
 //!
 //! A violated row that depends on the working set is a certificate when its bounds
@@ -244,6 +245,8 @@ struct Workspace {
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
     mu_prev: Vec<f64>,
+    /// Bland's rule from the first iteration (the last retry of a failed solve).
+    bland_from_start: bool,
     /// μ and x before a refinement round that may be undone.
     refine_mu: Vec<f64>,
     refine_x: Vec<f64>,
@@ -308,6 +311,7 @@ impl Workspace {
             w_prev: Vec::with_capacity(cap),
             side_prev: Vec::with_capacity(cap),
             mu_prev: Vec::with_capacity(cap),
+            bland_from_start: false,
             refine_mu: vec![0.0; cap],
             refine_x: vec![0.0; n],
             cg_r: vec![0.0; n],
@@ -1021,9 +1025,18 @@ impl QpSolver {
         let warm = !self.ws.w.is_empty() || self.ws.have_x;
         let (status, iters) = self.run(clock, t0);
         self.finish(status, iters);
+        let mut iters = iters;
         if warm && self.settings.cold_retry && self.sol.status == Status::NumericalError {
             self.reset_warm_start();
             let (status, more) = self.run(clock, t0);
+            iters += more;
+            self.finish(status, iters);
+        }
+        if self.settings.cold_retry && self.sol.status == Status::NumericalError {
+            self.reset_warm_start();
+            self.ws.bland_from_start = true;
+            let (status, more) = self.run(clock, t0);
+            self.ws.bland_from_start = false;
             self.finish(status, iters + more);
         }
         self.sol.solve_time_s = clock.now_s() - t0;
@@ -1169,7 +1182,7 @@ impl QpSolver {
         let mut skipped = false;
         // Past this many iterations in one call we assume degenerate cycling and switch
         // to Bland's rule: lowest index first when adding and when breaking ties.
-        let bland_after = *iters + 4 * (m + n) + 100;
+        let bland_after = if self.ws.bland_from_start { *iters } else { *iters + 4 * (m + n) + 100 };
         let mut last_added = NONE;
         self.ws.add_count.iter_mut().for_each(|c| *c = 0);
         // A call that ended early (cutoff, infeasible, limit) can leave flags behind.
