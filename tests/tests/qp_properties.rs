@@ -144,16 +144,19 @@ fn a_point_that_breaks_a_row_set_aside_as_redundant_is_not_optimal() {
     }
 }
 
-/// A draw of `warm_start_after_q_update` (stop 17): three nearly dependent
-/// equalities carry multipliers of 1e4, and the hot restart's residual of 4e-12
-/// on them left its objective 4.4e-8 (1.2e-8 relative) above the cold solve's.
+/// Draws of `warm_start_after_q_update` (stop 17) with multipliers of 1e4 and 1e5 on
+/// nearly dependent members: the residual of 4e-12 (1e-12) that x kept on them left
+/// the hot restart's objective 1.2e-8 (5.5e-8) relative off the cold solve's, and
+/// x rebuilt from such multipliers cannot do better.
 #[test]
-fn a_hot_restart_on_nearly_dependent_equalities_keeps_the_objective() {
-    let (first, warm, changed) = hot_restart_after_q_update(531331921109464748, 4, 18);
-    assert_eq!((first, warm.status), (Status::Optimal, Status::Optimal));
-    let mut cold = QpSolver::new(&changed, Settings::default()).unwrap();
-    let cold = cold.solve();
-    assert!((warm.objective - cold.objective).abs() <= 1e-10 * (1.0 + cold.objective.abs()), "warm {} vs cold {}", warm.objective, cold.objective);
+fn a_hot_restart_on_nearly_dependent_members_keeps_the_objective() {
+    for (seed, n, m) in [(531331921109464748, 4, 18), (1585541100786663082, 4, 15)] {
+        let (first, warm, changed) = hot_restart_after_q_update(seed, n, m);
+        assert_eq!((first, warm.status), (Status::Optimal, Status::Optimal));
+        let mut cold = QpSolver::new(&changed, Settings::default()).unwrap();
+        let cold = cold.solve();
+        assert!((warm.objective - cold.objective).abs() <= 1e-10 * (1.0 + cold.objective.abs()), "seed {seed}: warm {} vs cold {}", warm.objective, cold.objective);
+    }
 }
 
 /// The draw of `warm_start_after_q_update`: solve the planted problem, move q by up

@@ -24,8 +24,6 @@ const KNOWN_FAILURES: &[(&str, &str)] = &[
     ("QBRANDY", "iteration limit far from the optimum: ILL_GRAM"),
     ("QETAMACR", "iteration limit far from the optimum: ILL_GRAM"),
     ("QFORPLAN", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QSCORPIO", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QCAPRI", "the proximal rounds come near the optimum but never certify it within 20 000 iterations"),
     ("QFFFFF80", "iteration limit near the optimum, never certified (more iterations drift away): ILL_GRAM"),
 ];
 

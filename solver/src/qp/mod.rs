@@ -1375,8 +1375,9 @@ impl QpSolver {
     /// primal tolerance, which nearly dependent members with multipliers of 1e4
     /// turn into an objective 4.4e-8 off (seed 531331921109464748 of
     /// `warm_start_after_q_update`). A round counts only if it shrinks both that
-    /// product and the residuals; on an ill-conditioned Gram (QPCBOEI2) one round
-    /// made the residuals 600 times the tolerance, and is undone. Whether x moved.
+    /// product and the residuals, and is undone otherwise (an ill-conditioned
+    /// Gram can make them worse). Whether x moved. Measured: QPCBOEI2 ends with
+    /// complementarity 3.6e-10 instead of 0.12, and QCAPRI and QSCORPIO are solved.
     fn refine_heavy_members(&mut self) -> bool {
         let k = self.ws.w.len();
         let (mut worst, mut rmax) = self.member_residuals();
@@ -1392,10 +1393,18 @@ impl QpSolver {
             self.ws.refine_mu[..k].copy_from_slice(&self.ws.mu[..k]);
             self.ws.refine_x.copy_from_slice(&self.ws.x);
             self.ws.gram.solve(&mut self.ws.mu_star[..k]);
+            // μ −= δ moves x by H⁻¹C_Wᵀδ. Added to x rather than x rebuilt from μ:
+            // with multipliers of 1e5, −H⁻¹(f + C_Wᵀμ) has a round-off floor of
+            // 1e-11, the very residual to remove.
+            self.ws.s.iter_mut().for_each(|v| *v = 0.0);
             for t in 0..k {
                 self.ws.mu[t] -= self.ws.mu_star[t];
+                Self::c_axpy(&self.a, self.m, self.ws.w[t], self.ws.mu_star[t], &mut self.ws.s);
             }
-            self.primal_from_mu();
+            self.hinv.apply(&self.ws.s, &mut self.ws.tmp_n);
+            for j in 0..self.n {
+                self.ws.x[j] += self.ws.tmp_n[j];
+            }
             let (w, r) = self.member_residuals();
             if w > 0.5 * worst || r > rmax {
                 self.ws.mu[..k].copy_from_slice(&self.ws.refine_mu[..k]);
