@@ -11,20 +11,15 @@ use solver::{mps, QpSolver, Settings, Status};
 
 const REL_TOL: f64 = 1e-6;
 /// Per-problem iteration limit (deterministic, unlike a time limit): the problems we
-/// solve need at most ~3 300.
+/// solve need at most ~3 900 (QBORE3D).
 const MAX_ITER: usize = 20_000;
-
-const ILL_GRAM: &str = "working-set Gram matrix of nearly dependent rows is ill-conditioned under eps_prox = 1e-6";
 
 /// (name, reason). Keep reasons concrete; remove an entry as soon as it passes.
 /// Where these stop at the iteration limit moves with round-off (any change to the
 /// order of floating-point operations), so the printed line gives the objective
 /// reached, not the reason.
 const KNOWN_FAILURES: &[(&str, &str)] = &[
-    ("QBRANDY", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QETAMACR", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QFORPLAN", "iteration limit far from the optimum: ILL_GRAM"),
-    ("QFFFFF80", "iteration limit near the optimum, never certified (more iterations drift away): ILL_GRAM"),
+    ("QFORPLAN", "the proximal rounds near the optimum but never certify it (1e-6 off at 20 000 iterations, 1.6e-9 at 200 000)"),
 ];
 
 /// Problems whose reference status is not "optimal" for a convex solver: VALUES is
@@ -97,7 +92,7 @@ fn check_set(set: &str, part: usize, parts: usize) {
             (Outcome::Pass, None) => passed += 1,
             (Outcome::Pass, Some(_)) => stale.push(name),
             (Outcome::Fail(why), Some((_, reason))) => {
-                println!("KNOWN FAILURE {set}/{name}: {} [{why}]", reason.replace("ILL_GRAM", ILL_GRAM));
+                println!("KNOWN FAILURE {set}/{name}: {} [{why}]", reason);
             }
             (Outcome::Fail(why), None) => unexpected.push(format!("{name}: {why}")),
         }

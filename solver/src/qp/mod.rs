@@ -1279,10 +1279,7 @@ impl QpSolver {
                 last = rmax;
                 heavy = f64::INFINITY;
                 self.ws.gram.solve(&mut self.ws.mu_star[..k]);
-                for t in 0..k {
-                    self.ws.mu[t] -= self.ws.mu_star[t];
-                }
-                self.primal_from_mu();
+                self.correct_mu_and_x();
             }
             // x minimises the Lagrangian at a dual-feasible μ with C_W x = b_W, so
             // f(x) is a lower bound on the optimum: stop once it reaches the cutoff.
@@ -1377,7 +1374,7 @@ impl QpSolver {
     /// `warm_start_after_q_update`). A round counts only if it shrinks both that
     /// product and the residuals, and is undone otherwise (an ill-conditioned
     /// Gram can make them worse). Whether x moved. Measured: QPCBOEI2 ends with
-    /// complementarity 3.6e-10 instead of 0.12, and QCAPRI and QSCORPIO are solved.
+    /// complementarity 3.6e-10 instead of 0.12.
     fn refine_heavy_members(&mut self) -> bool {
         let k = self.ws.w.len();
         let (mut worst, mut rmax) = self.member_residuals();
@@ -1393,18 +1390,7 @@ impl QpSolver {
             self.ws.refine_mu[..k].copy_from_slice(&self.ws.mu[..k]);
             self.ws.refine_x.copy_from_slice(&self.ws.x);
             self.ws.gram.solve(&mut self.ws.mu_star[..k]);
-            // μ −= δ moves x by H⁻¹C_Wᵀδ. Added to x rather than x rebuilt from μ:
-            // with multipliers of 1e5, −H⁻¹(f + C_Wᵀμ) has a round-off floor of
-            // 1e-11, the very residual to remove.
-            self.ws.s.iter_mut().for_each(|v| *v = 0.0);
-            for t in 0..k {
-                self.ws.mu[t] -= self.ws.mu_star[t];
-                Self::c_axpy(&self.a, self.m, self.ws.w[t], self.ws.mu_star[t], &mut self.ws.s);
-            }
-            self.hinv.apply(&self.ws.s, &mut self.ws.tmp_n);
-            for j in 0..self.n {
-                self.ws.x[j] += self.ws.tmp_n[j];
-            }
+            self.correct_mu_and_x();
             let (w, r) = self.member_residuals();
             if w > 0.5 * worst || r > rmax {
                 self.ws.mu[..k].copy_from_slice(&self.ws.refine_mu[..k]);
@@ -1414,6 +1400,25 @@ impl QpSolver {
             (worst, rmax, moved) = (w, r, true);
         }
         moved
+    }
+
+    /// μ −= δ (δ in `mu_star`), which moves x by H⁻¹C_Wᵀδ. Added to x rather than
+    /// x rebuilt from μ: with multipliers of 1e5, −H⁻¹(f + C_Wᵀμ) has a round-off
+    /// floor of 1e-11, the very residual a correction is to remove. Measured, with
+    /// both refinements using it: Maros–Mészáros went from 67 to 72 of 73 solved
+    /// (QBRANDY, QCAPRI, QETAMACR, QFFFFF80 and QSCORPIO, which had stalled on
+    /// nearly dependent working sets), and Example 1's closed loop takes 1.2 % fewer
+    /// instructions.
+    fn correct_mu_and_x(&mut self) {
+        self.ws.s.iter_mut().for_each(|v| *v = 0.0);
+        for t in 0..self.ws.w.len() {
+            self.ws.mu[t] -= self.ws.mu_star[t];
+            Self::c_axpy(&self.a, self.m, self.ws.w[t], self.ws.mu_star[t], &mut self.ws.s);
+        }
+        self.hinv.apply(&self.ws.s, &mut self.ws.tmp_n);
+        for j in 0..self.n {
+            self.ws.x[j] += self.ws.tmp_n[j];
+        }
     }
 
     /// The working set's residuals r = b_W − C_W x, left in `mu_star`: the largest
