@@ -144,7 +144,7 @@ fn a_point_that_breaks_a_row_set_aside_as_redundant_is_not_optimal() {
     }
 }
 
-/// Draws of `warm_start_after_q_update` (stop 17) with multipliers of 1e4 and 1e5 on
+/// Draws of `warm_start_after_q_update` (stop 18) with multipliers of 1e4 and 1e5 on
 /// nearly dependent members: the residual of 4e-12 (1e-12) that x kept on them left
 /// the hot restart's objective 1.2e-8 (5.5e-8) relative off the cold solve's, and
 /// x rebuilt from such multipliers cannot do better.
@@ -172,7 +172,7 @@ fn hot_restart_after_q_update(seed: u64, n: usize, m: usize) -> (Status, solver:
     (first, s.solve().clone(), changed)
 }
 
-/// A draw of `warm_start_after_bound_update` (stop 17): the hot restart proves the
+/// A draw of `warm_start_after_bound_update` (stop 18): the hot restart proves the
 /// shifted rows infeasible (CPLEX agrees at a shift of 0.148); the cold solve
 /// cycled through degenerate exchanges, set rows aside and ended in
 /// numerical_error. `cold_retry` solves it once more with Bland's rule from the

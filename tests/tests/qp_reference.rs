@@ -19,7 +19,7 @@ const MAX_ITER: usize = 20_000;
 /// order of floating-point operations), so the printed line gives the objective
 /// reached, not the reason.
 const KNOWN_FAILURES: &[(&str, &str)] = &[
-    ("QFORPLAN", "the proximal rounds near the optimum but never certify it (1e-6 off at 20 000 iterations, 1.6e-9 at 200 000)"),
+    ("QFORPLAN", "iteration limit near the optimum, never certified (9.6e-7 off at 20 000 iterations, 1.6e-9 at 200 000)"),
 ];
 
 /// Problems whose reference status is not "optimal" for a convex solver: VALUES is

@@ -52,9 +52,9 @@
 //! solve that does, once more with Bland's rule from the start
 //! ([`Settings::cold_retry`]).
 //!
-//! A violated row that depends on the working set is a certificate when its bounds
-//! contradict the members' by 1e-5 (relative); below that gap its ray is checked on
-//! the original data. A row set aside as redundant that the final point still
+//! A violated row that depends on the working set proves infeasibility when its
+//! bounds contradict the members' by 1e-5 (relative); below that gap, its ray is
+//! checked as a certificate on the original data. A row set aside as redundant that the final point still
 //! violates by more than 100 primal tolerances makes the result `numerical_error`,
 //! not optimal.
 //!
