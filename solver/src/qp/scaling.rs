@@ -33,6 +33,17 @@ fn clamp_inv_sqrt(norm: f64) -> f64 {
 }
 
 impl Scaling {
+    /// The multiplier of constraint `i` (rows `0..m`, then columns) in the original
+    /// problem's units, for its multiplier `mu` in the scaled one.
+    pub(crate) fn original_multiplier(&self, i: usize, mu: f64) -> f64 {
+        let m = self.e.len();
+        if i < m {
+            mu * self.e[i] / self.c
+        } else {
+            mu / (self.c * self.d[i - m])
+        }
+    }
+
     pub(crate) fn identity(n: usize, m: usize) -> Self {
         Self { d: vec![1.0; n], e: vec![1.0; m], c: 1.0, col: vec![0.0; n], row: vec![0.0; m] }
     }
