@@ -29,34 +29,27 @@ fn kkt_ok(sol: &solver::Solution, tol: f64) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// The semidefinite property runs from a fixed RNG seed, so every run (local and CI)
-/// checks the same 200 cases. Measured over 20 000 random cases of this generator the
-/// solver fails on 0.125 % (degenerate working-set cycling that ends in
-/// `max_iterations`, or complementarity a little above 1e-8): a random draw of 200
-/// would make the suite fail about one run in five. See `known_degenerate_cycle`.
-fn semidefinite_config() -> ProptestConfig {
-    ProptestConfig { cases: 200, rng_seed: proptest::test_runner::RngSeed::Fixed(1), ..ProptestConfig::default() }
-}
-
-/// A degenerate case proptest found: two constraints dependent modulo the rest of the
-/// working set exchange with zero steps. We do not solve it yet; the test checks that
-/// the solver says so rather than returning a wrong answer, and fails once it is
-/// solved (so this entry gets removed).
+/// Semidefinite P, degenerate exchanges in the proximal rounds: two rows dependent
+/// modulo the rest of the working set swap with zero steps, one is set aside, and the
+/// rounds settle on a point that violates it by 6e-7. The code before stop 19 spun
+/// through all 5 000 rounds and said `max_iterations` (19 of 20 000 draws of
+/// `planted_semidefinite`'s generator; 2797327848024657826 was a known failure since
+/// stop 6). A larger ε conditions H = P + εI well enough to tell the row apart.
 #[test]
-fn known_degenerate_cycle() {
-    let pl = planted::feasible(2797327848024657826, 8, 12, 3);
-    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
-    let sol = s.solve();
-    let solved = sol.status == Status::Optimal && sol.prim_res <= 1e-8 && sol.dual_res <= 1e-8
-        && (sol.objective - pl.objective).abs() <= 1e-7 * (1.0 + pl.objective.abs());
-    assert!(!solved, "known_degenerate_cycle is solved now: remove this known failure");
-    println!("KNOWN FAILURE planted semidefinite seed 2797327848024657826: degenerate exchange cycle, status {}", sol.status);
-    assert!(
-        matches!(sol.status, Status::MaxIterations | Status::NumericalError),
-        "must report failure honestly, got {} (prim {:e})",
-        sol.status,
-        sol.prim_res
-    );
+fn a_degenerate_exchange_in_the_proximal_rounds_is_solved_with_a_larger_eps() {
+    for (seed, n, m, rank) in [(2797327848024657826, 8, 12, 3), (1798901368620222174, 7, 5, 4), (13837176441884959880, 5, 9, 2)] {
+        let pl = planted::feasible(seed, n, m, rank);
+        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+        let sol = s.solve().clone();
+        assert_eq!(sol.status, Status::Optimal, "seed {seed}");
+        kkt_ok(&sol, 1e-8).unwrap();
+        assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "seed {seed}: objective {} vs planted {}", sol.objective, pl.objective);
+        // The raised ε lasts for that solve only: a second solve still agrees.
+        s.reset_warm_start();
+        let again = s.solve();
+        assert_eq!(again.status, Status::Optimal, "seed {seed}, second solve");
+        assert!((again.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "seed {seed}, second solve");
+    }
 }
 
 /// A case a random local run found in stop 12 (the code at the start of that stop
@@ -236,7 +229,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(semidefinite_config())]
+    #![proptest_config(ProptestConfig::with_cases(200))]
 
     /// P semidefinite: the optimum value is the planted one and KKT holds.
     #[test]
@@ -317,7 +310,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 100, rng_seed: proptest::test_runner::RngSeed::Fixed(2), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig::with_cases(100))]
 
     /// Without the exact face solve (`polish = false`) the proximal rounds alone must
     /// still reach the planted optimum, to the solver's acceptance level (1e-6). The

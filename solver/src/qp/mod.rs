@@ -157,6 +157,9 @@ pub struct QpSolver {
     frozen_cols: Vec<usize>,
     /// The frozen set changed since H was factorised: the next solve refactorises.
     refactor_due: bool,
+    /// Factor on `eps_prox` for this solve: raised when the proximal rounds settle
+    /// on a point that violates a row set aside (see `run`), reset after the solve.
+    prox_boost: f64,
     ws: Workspace,
     sol: Solution,
 }
@@ -274,6 +277,10 @@ const REFINE_TARGET: f64 = 1e-10;
 const FARKAS_GAP: f64 = 1e-5;
 /// See the cycling guard in `inner`.
 const MAX_ADDS_PER_CALL: u16 = 8;
+/// How `eps_prox` is raised when the proximal rounds settle on a point that
+/// violates a row set aside, and the largest factor.
+const PROX_BOOST_STEP: f64 = 100.0;
+const MAX_PROX_BOOST: f64 = 1e4;
 
 impl Workspace {
     fn new(n: usize, m: usize) -> Self {
@@ -403,6 +410,7 @@ impl QpSolver {
             frozen: vec![false; n],
             frozen_cols: Vec::with_capacity(n),
             refactor_due: false,
+            prox_boost: 1.0,
             ws: Workspace::new(n, m),
             sol: Solution {
                 status: Status::NumericalError,
@@ -516,7 +524,7 @@ impl QpSolver {
         // Positive definite enough to skip the proximal loop? Judge by the smallest
         // Cholesky pivot relative to the largest diagonal.
         let definite = !self.force_prox && matches!(self.hinv.factor(), Ok(piv) if piv.value > 1e-9 * maxdiag.max(1.0));
-        self.eps = if definite { 0.0 } else { self.settings.eps_prox };
+        self.eps = if definite { 0.0 } else { self.settings.eps_prox * self.prox_boost };
         if !definite {
             self.hinv.load(&self.p, self.eps);
             // A pivot ≤ 0 of P + εI means an eigenvalue of P at most −ε; a pivot that
@@ -1039,6 +1047,11 @@ impl QpSolver {
             self.ws.bland_from_start = false;
             self.finish(status, iters + more);
         }
+        if self.prox_boost != 1.0 {
+            // The next solve starts from the configured ε again.
+            self.prox_boost = 1.0;
+            self.refactor_due = true;
+        }
         self.sol.solve_time_s = clock.now_s() - t0;
         &self.sol
     }
@@ -1134,7 +1147,22 @@ impl QpSolver {
                 resid = resid.max(self.eps * d / (self.scaling.c * self.scaling.d[j]));
             }
             let qscale = 1.0 + self.orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            if clean && resid <= self.settings.eps_dual * qscale {
+            let settled = resid <= self.settings.eps_dual * qscale;
+            if !clean && settled {
+                // Converged but for a row set aside in a degenerate exchange that
+                // the point still violates: H = P + εI is too ill-conditioned to
+                // tell that row from a combination of the working set. A larger ε
+                // conditions it better (at the price of slower rounds); past the
+                // largest, the rounds would repeat themselves.
+                if self.prox_boost >= MAX_PROX_BOOST {
+                    return (Status::NumericalError, iters);
+                }
+                self.prox_boost *= PROX_BOOST_STEP;
+                if self.refactorize().is_err() {
+                    return (Status::NumericalError, iters);
+                }
+            }
+            if clean && settled {
                 // Converged to tolerance: polish with the exact solve on the working set
                 // when it confirms KKT (it leaves x and μ alone otherwise).
                 if self.settings.polish {
