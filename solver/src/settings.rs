@@ -24,7 +24,9 @@ pub struct Settings {
     pub eps_pivot: f64,
     /// Proximal weight ε for semidefinite `P`: the solver minimises
     /// `f(x) + ε/2 ‖x − x_k‖²` and iterates on `x_k` (see [`crate::qp`]). It is used
-    /// only when `P` is not numerically positive definite. Default `1e-6`.
+    /// only when `P` is not numerically positive definite. A solve whose rounds settle
+    /// on a point that still violates a row set aside in a degenerate exchange raises
+    /// it (×100, at most ×10⁴) for the rest of that solve. Default `1e-6`.
     pub eps_prox: f64,
     /// Largest number of active-set iterations, counted over all proximal rounds.
     /// Default `100_000`.

@@ -23,7 +23,10 @@
 //! set, so once the working set settles a round costs one O(n²) solve. The rounds stop
 //! when `ε‖x − x_k‖∞` — the dual residual of the *original* problem — is below
 //! tolerance. A direction along which the rounds keep moving with `P d = 0`,
-//! `qᵀd < 0` and `A d` feasible is reported as dual infeasible (unbounded).
+//! `qᵀd < 0` and `A d` feasible is reported as dual infeasible (unbounded). Rounds
+//! that settle while a row set aside in a degenerate exchange is still violated mean
+//! `H` is too ill-conditioned to tell that row apart: ε is raised ×100 (up to ×10⁴)
+//! for the rest of the solve.
 //!
 //! # Factorisations (measured choice)
 //!
