@@ -183,7 +183,10 @@ def _f(v: float) -> str:
 def write_mps(m: MIQP, name: str = "MIQP") -> str:
     """Free-format MPS: ROWS, COLUMNS with integer markers, RHS (-c0 on the objective
     row), RANGES for two-sided rows, BOUNDS (every bound written explicitly, integer
-    columns included), QUADOBJ (lower triangle), ENDATA. Names must have no spaces."""
+    columns included), QUADOBJ (lower triangle), ENDATA. Names must have no spaces.
+    A free row (both bounds infinite) is written as an N row after the objective, as
+    our Rust writer does: CPLEX refuses an RHS of Inf, and it, HiGHS and qps_reader
+    drop such rows, which leaves the same problem."""
     qp = m.qp
     for nm in qp.var_names + qp.row_names:
         if not nm or any(ch.isspace() for ch in nm):
@@ -199,7 +202,7 @@ def write_mps(m: MIQP, name: str = "MIQP") -> str:
         elif math.isfinite(lo):
             k = "G"
         else:
-            k = "L"  # free row: L with RHS Inf
+            k = "N"  # free row
         kinds.append(k)
         lines.append(f" {k}  {rn}")
     lines.append("COLUMNS")
@@ -227,6 +230,8 @@ def write_mps(m: MIQP, name: str = "MIQP") -> str:
     ranges = []
     for i, rn in enumerate(qp.row_names):
         lo, hi, k = qp.l[i], qp.u[i], kinds[i]
+        if k == "N":
+            continue
         rhs = {"E": lo, "L": hi, "G": lo}[k]
         if rhs != 0.0:
             lines.append(f"    RHS  {rn}  {_f(rhs)}")

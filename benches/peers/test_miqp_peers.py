@@ -121,6 +121,25 @@ ENDATA
             raise AssertionError(f"accepted {bad!r}")
 
 
+def test_writer_writes_a_free_row_as_an_n_row():
+    m = tiny()
+    qp = m.qp
+    qp.A = sp.csc_matrix(sp.vstack([qp.A, sp.csr_matrix([[1.0, 2.0, 0.0, 0.0, 0.0, 0.0]])]))
+    qp.l = np.append(qp.l, -math.inf)
+    qp.u = np.append(qp.u, math.inf)
+    qp.row_names = qp.row_names + ["free"]
+    text = mp.write_mps(m, "freerow")
+    rows = text.split("ROWS\n", 1)[1].split("COLUMNS", 1)[0].split("\n")
+    assert rows[0] == " N  obj" and " N  free" in rows, rows
+    assert "Inf" not in text.split("RHS\n", 1)[1].split("BOUNDS", 1)[0]
+    back = mp.parse_miqp(text)
+    want = tiny()
+    assert back.qp.row_names == want.qp.row_names
+    assert (back.qp.A != want.qp.A).nnz == 0
+    np.testing.assert_array_equal(back.qp.l, want.qp.l)
+    np.testing.assert_array_equal(back.qp.u, want.qp.u)
+
+
 def test_writer_round_trip_tiny_and_random():
     models = [tiny()] + [mv.random_mpc(s) for s in (0, 7, 8)]
     for m in models:
