@@ -309,6 +309,48 @@ proptest! {
     }
 }
 
+/// `frozen_columns_match_a_cold_solve`'s first stage: about half of the columns
+/// fixed, most at the first optimum `x0`, some elsewhere. Returns the draw's RNG
+/// (the later stages go on with it), the bounds and which columns are fixed.
+fn fix_some_columns(prob: &solver::QpProblem, seed: u64, x0: &[f64]) -> (planted::Rng, Vec<f64>, Vec<f64>, Vec<bool>) {
+    let mut rng = planted::Rng::new(seed ^ 11);
+    let (mut lb, mut ub) = (prob.lb.clone(), prob.ub.clone());
+    let mut fixed = vec![false; prob.n()];
+    for j in 0..prob.n() {
+        if rng.unif() < 0.5 {
+            let v = if rng.unif() < 0.7 && x0[j].is_finite() { x0[j] } else { rng.range(-3.0, 3.0) };
+            (lb[j], ub[j], fixed[j]) = (v, v, true);
+        }
+    }
+    (rng, lb, ub, fixed)
+}
+
+/// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,
+/// m 9): 10 columns frozen, so at most 9 members can be independent. Rounding left
+/// a 10th member a relative pivot of 1e-8, above `eps_pivot`; the multipliers grew
+/// to 1e13 and the solve said numerical_error, warm and cold alike, while the
+/// same problem without freezing is proven infeasible. The Gram factor now knows
+/// its rank (the free columns), and the row past it goes to the Farkas test.
+#[test]
+fn a_working_set_full_on_the_free_columns_makes_the_next_row_dependent() {
+    let seed = 6012675578385464713;
+    let prob = planted::feasible(seed, 19, 9, 19).problem;
+    let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+    let x0 = s.solve().x.clone();
+    let (_, lb, ub, fixed) = fix_some_columns(&prob, seed, &x0);
+    assert_eq!(fixed.iter().filter(|&&f| f).count(), 10);
+    let mut changed = prob.clone();
+    (changed.lb, changed.ub) = (lb, ub);
+    let mut plain = QpSolver::new(&changed, Settings::default()).unwrap();
+    assert_eq!(plain.solve().status, Status::PrimalInfeasible);
+    let mut frozen = QpSolver::new(&changed, Settings::default()).unwrap();
+    frozen.freeze_fixed_columns();
+    assert_eq!(frozen.solve().status, Status::PrimalInfeasible, "cold, with the fixed columns frozen");
+    s.update_bounds(None, None, Some(&changed.lb), Some(&changed.ub)).unwrap();
+    s.freeze_fixed_columns();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible, "hot restart, with the fixed columns frozen");
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(100))]
 
@@ -355,17 +397,9 @@ proptest! {
         let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
         let prob = if diagonal { diagonal_part(&prob) } else { prob };
         let m = prob.m();
-        let mut rng = planted::Rng::new(seed ^ 11);
         let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
         let x0 = s.solve().x.clone();
-        let (mut lb, mut ub) = (prob.lb.clone(), prob.ub.clone());
-        let mut fixed = vec![false; n];
-        for j in 0..n {
-            if rng.unif() < 0.5 {
-                let v = if rng.unif() < 0.7 && x0[j].is_finite() { x0[j] } else { rng.range(-3.0, 3.0) };
-                (lb[j], ub[j], fixed[j]) = (v, v, true);
-            }
-        }
+        let (mut rng, mut lb, mut ub, fixed) = fix_some_columns(&prob, seed, &x0);
         let mut changed = prob.clone();
         for stage in 0..3 {
             if stage == 1 {

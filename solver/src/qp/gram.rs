@@ -11,6 +11,9 @@ use alloc::vec::Vec;
 #[derive(Debug, Clone)]
 pub(crate) struct Gram {
     cap: usize,
+    /// Most rows that can be independent (the columns H⁻¹ does not cut out): a row
+    /// appended past it is dependent, whatever rounding leaves of its pivot.
+    rank: usize,
     k: usize,
     /// Unit lower-triangular factor, row-major, stride `cap`.
     l: Vec<f64>,
@@ -30,7 +33,12 @@ pub(crate) enum Append {
 
 impl Gram {
     pub(crate) fn new(cap: usize) -> Self {
-        Self { cap, k: 0, l: vec![0.0; cap * cap], d: vec![0.0; cap], tmp: vec![0.0; cap] }
+        Self { cap, rank: cap, k: 0, l: vec![0.0; cap * cap], d: vec![0.0; cap], tmp: vec![0.0; cap] }
+    }
+
+    /// Set the most rows that can be independent (at most the capacity).
+    pub(crate) fn set_rank(&mut self, rank: usize) {
+        self.rank = rank.min(self.cap);
     }
 
     #[cfg(test)]
@@ -74,7 +82,7 @@ impl Gram {
             dn -= li * self.tmp[i];
             self.tmp[i] = li;
         }
-        if k >= self.cap || !(dn > eps_pivot * gamma.max(f64::MIN_POSITIVE)) {
+        if k >= self.rank || !(dn > eps_pivot * gamma.max(f64::MIN_POSITIVE)) {
             return Append::Dependent;
         }
         let base = k * self.cap;
@@ -88,10 +96,10 @@ impl Gram {
     /// Append the row whatever its pivot (after [`Gram::append`] said `Dependent` but
     /// the caller found the row independent). `tmp` still holds `D⁻¹L⁻¹g` from that
     /// append. The pivot is kept positive so the factor stays definite. Returns false
-    /// if the factor is full.
+    /// if the factor is full (at its rank).
     pub(crate) fn append_forced(&mut self, gamma: f64) -> bool {
         let k = self.k;
-        if k >= self.cap {
+        if k >= self.rank {
             return false;
         }
         let mut dn = gamma;

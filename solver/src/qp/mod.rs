@@ -1011,6 +1011,8 @@ impl QpSolver {
     fn rebuild_gram(&mut self) {
         self.factor_gen += 1;
         let ws = &mut self.ws;
+        // Rows act on the free columns only: no more of them can be independent.
+        ws.gram.set_rank(self.n - self.frozen_cols.len());
         ws.w_prev.clone_from(&ws.w);
         ws.side_prev.clone_from(&ws.side);
         ws.mu_prev.clone_from(&ws.mu);
@@ -1557,8 +1559,8 @@ impl QpSolver {
                         // primal tolerance here, feasible problems were called infeasible).
                         let contradict = sgn * (comb - bj) > FARKAS_GAP * scale.max(1.0);
                         // A contradiction is a certificate when c_j is a combination;
-                        // with a full working set (k = n) it always is.
-                        if k == n || self.is_combination(j, k) {
+                        // with a full working set (k = the free columns) it always is.
+                        if k >= n - self.frozen_cols.len() || self.is_combination(j, k) {
                             // Below the gap, a contradiction may still be real: the
                             // ray, checked on the original data, decides.
                             let real = contradict || (sgn * (comb - bj) > 0.0 && self.ray_is_certificate(j, sgn, k));
