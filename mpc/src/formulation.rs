@@ -484,10 +484,8 @@ impl Formulation {
         let n = lay.n;
         let prob = &mut self.problem;
         let x0v = [x0.x, x0.z, x0.vx, x0.vz];
-        for i in 0..NX {
-            prob.l[i] = x0v[i];
-            prob.u[i] = x0v[i];
-        }
+        prob.l[..NX].copy_from_slice(&x0v);
+        prob.u[..NX].copy_from_slice(&x0v);
         // Reachable boxes by interval propagation of the dynamics, clipped to the
         // simple bounds. Every feasible point lies inside, so a big-M taken from them
         // is large enough; x has no simple bound, its box becomes its bound.

@@ -103,6 +103,10 @@
 //!   (position); defaults `k_1 = 2, k_2 = 1` (critically damped, ω = 1 rad/s), output
 //!   clipped to `±ā_x`, `u_z = 0`.
 #![forbid(unsafe_code)]
+// Indexed loops read best where several arrays share the index (the formulation's
+// layout, the kinematics); `!(a > b)` is deliberate where it must also be true for
+// NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod error;
 pub mod expm;

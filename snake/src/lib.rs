@@ -53,6 +53,10 @@
 //!   0.6 m, and Algorithm 1 restarts (m = m̄, EKF at l) once the body is up a step.
 //!   Steps down are refused with a clear error for now.
 #![forbid(unsafe_code)]
+// Indexed loops read best where several arrays share the index (the formulation's
+// layout, the kinematics); `!(a > b)` is deliberate where it must also be true for
+// NaN.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod climb;
 pub mod control;

@@ -159,9 +159,7 @@ fn an_infeasible_start_is_rejected_and_said_so() {
         let Some((f, _)) = enumerate(&prob) else { continue };
         // All-ones binaries, often infeasible with the cardinality row.
         let mut x = vec![0.0; prob.n()];
-        for j in 2..6 {
-            x[j] = 1.0;
-        }
+        x[2..6].fill(1.0);
         let mut fixed = prob.clone();
         for j in 2..6 {
             fixed.lb[j] = 1.0;

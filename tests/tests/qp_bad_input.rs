@@ -19,7 +19,10 @@ fn small() -> QpProblem {
 }
 
 fn err_of(p: QpProblem) -> Error {
-    QpSolver::new(&p, Settings::default()).err().expect("bad input must be refused")
+    match QpSolver::new(&p, Settings::default()) {
+        Ok(_) => panic!("bad input must be refused"),
+        Err(e) => e,
+    }
 }
 
 #[test]

@@ -264,7 +264,7 @@ impl StepEstimator {
         let mut rear: Option<(Line, f64)> = None;
         for l in lines {
             let (a, z, _) = level(l);
-            if is_plane(a) && l.length() >= p.min_plane_len && z < -0.005 && rear.map_or(true, |(_, rz)| z < rz) {
+            if is_plane(a) && l.length() >= p.min_plane_len && z < -0.005 && rear.is_none_or(|(_, rz)| z < rz) {
                 rear = Some((*l, z));
             }
         }
@@ -283,7 +283,7 @@ impl StepEstimator {
         let mut face: Option<(Line, f64)> = None;
         for l in lines {
             let (a, z, x) = level(l);
-            if is_plane(a) && l.length() >= p.min_plane_len && z > rz + p.min_step && front.map_or(true, |(_, fz)| z < fz) {
+            if is_plane(a) && l.length() >= p.min_plane_len && z > rz + p.min_step && front.is_none_or(|(_, fz)| z < fz) {
                 front = Some((*l, z));
             }
             if a.cos().abs() < p.face_angle.sin() && l.length() >= p.min_face_len && l.count >= 8 && x > 0.03 {
@@ -293,7 +293,7 @@ impl StepEstimator {
                 // Range noise scatters a plane's points along the beams: under a steep
                 // beam that looks like a face, but it runs along the line of sight.
                 let along_beam = (l.dz.atan2(l.dx) - l.cz.atan2(l.cx)).sin().abs() < 25f64.to_radians().sin();
-                if (bottom - rz).abs() < 0.03 && rear_near < x - 0.01 && !along_beam && face.map_or(true, |(_, fx)| x < fx) {
+                if (bottom - rz).abs() < 0.03 && rear_near < x - 0.01 && !along_beam && face.is_none_or(|(_, fx)| x < fx) {
                     face = Some((*l, x));
                 }
             }

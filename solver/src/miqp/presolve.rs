@@ -624,7 +624,10 @@ mod tests {
     /// Columns z, y, w: rows −z − 10y ≤ −3 (z ≥ 3 unless y), −z − 10w ≤ −5
     /// (z ≥ 5 unless w), y + w ≤ 1 (at most one row switched off); z in [0, 10].
     /// Whichever binary is 1, the other row holds, so z ≥ 3 always.
-    fn two_regions() -> (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
+    /// A, row bounds l and u, column bounds lb and ub.
+    type TestModel = (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+    fn two_regions() -> TestModel {
         let trip = [(0, 0, -1.0), (0, 1, -10.0), (1, 0, -1.0), (1, 2, -10.0), (2, 1, 1.0), (2, 2, 1.0)];
         let a = csc_from_triplets(3, 3, &trip).unwrap();
         (a, vec![f64::NEG_INFINITY; 3], vec![-3.0, -5.0, 1.0], vec![0.0; 3], vec![10.0, 1.0, 1.0])
