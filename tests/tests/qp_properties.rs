@@ -33,8 +33,9 @@ fn kkt_ok(sol: &solver::Solution, tol: f64) -> Result<(), TestCaseError> {
 /// modulo the rest of the working set swap with zero steps, one is set aside, and the
 /// rounds settle on a point that violates it by 6e-7. The code before stop 19 spun
 /// through all 5 000 rounds and said `max_iterations` (19 of 20 000 draws of
-/// `planted_semidefinite`'s generator; 2797327848024657826 was a known failure since
-/// stop 6). A larger ε conditions H = P + εI well enough to tell the row apart.
+/// `planted_semidefinite`'s generator; 2797327848024657826 had been a known failure
+/// since the QP solver's first version). A larger ε conditions H = P + εI well
+/// enough to tell the row apart.
 #[test]
 fn a_degenerate_exchange_in_the_proximal_rounds_is_solved_with_a_larger_eps() {
     for (seed, n, m, rank) in [(2797327848024657826, 8, 12, 3), (1798901368620222174, 7, 5, 4), (13837176441884959880, 5, 9, 2)] {
