@@ -2,7 +2,7 @@
 //! every assignment's QP is solved. The optimum and the status must agree.
 
 use proptest::prelude::*;
-use solver::miqp::{MiqpSettings, MiqpSolver, MiqpStatus, StartOutcome};
+use solver::miqp::{DiveOrder, MiqpSettings, MiqpSolver, MiqpStatus, StartOutcome};
 use solver::problem::csc_from_triplets;
 use solver::{QpProblem, VarKind};
 use stepclimb_tests::miqp_gen::{enumerate, random_miqp};
@@ -83,12 +83,13 @@ proptest! {
         check(seed, nc, nb, rows, s)?;
     }
 
-    /// The root dive (here without rounding before it, so that it runs wherever
-    /// rounding finds nothing) must hand the search back the root's bounds and
-    /// warm state unchanged.
+    /// The root dive, in either order (here without rounding before it, so that it
+    /// runs wherever rounding finds nothing), must hand the search back the root's
+    /// bounds and warm state unchanged.
     #[test]
-    fn matches_enumeration_after_the_root_dive(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=12, rows in 0usize..10) {
-        let s = MiqpSettings::builder().rounding(false).build().unwrap();
+    fn matches_enumeration_after_the_root_dive(seed in any::<u64>(), nc in 1usize..5, nb in 1usize..=12, rows in 0usize..10, up_first in any::<bool>()) {
+        let order = if up_first { DiveOrder::UpFirst } else { DiveOrder::NearestIntegral };
+        let s = MiqpSettings::builder().rounding(false).dive_order(order).build().unwrap();
         check(seed, nc, nb, rows, s)?;
     }
 

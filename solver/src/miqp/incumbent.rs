@@ -1,7 +1,7 @@
 //! Incumbents: checking a point on the original data, and the heuristics that fix
 //! the integers and solve for the rest (the caller's start, root rounding).
 
-use super::{MiqpSolver, NodeQp};
+use super::{DiveOrder, MiqpSolver, NodeQp};
 use crate::clock::Clock;
 use crate::problem::csc_matvec;
 
@@ -133,15 +133,21 @@ impl MiqpSolver {
                 break;
             }
             let mut pick = None;
-            let mut pick_d = f64::INFINITY;
+            let mut pick_key = f64::INFINITY;
             for &c in &self.qcol {
                 if self.fix_lb[c] == self.fix_ub[c] {
                     continue;
                 }
                 let v = self.x_probe[c];
-                let d = (v - libm::round(v)).abs();
-                if d > tol && d < pick_d {
-                    pick_d = d;
+                let r = libm::round(v);
+                let d = (v - r).abs();
+                // Smallest key first; rounding down ranks after every rounding up.
+                let key = match self.settings.dive_order {
+                    DiveOrder::NearestIntegral => d,
+                    DiveOrder::UpFirst => if r > v { d } else { 1.0 + d },
+                };
+                if d > tol && key < pick_key {
+                    pick_key = key;
                     pick = Some(c);
                 }
             }

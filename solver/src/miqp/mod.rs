@@ -29,8 +29,9 @@
 //!    experiment's.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
-//!    relaxation, from a dive at the root when neither gave one (the integer nearest
-//!    to integral fixed, the QP re-solved hot, until integral), from
+//!    relaxation, from a dive at the root when neither gave one (one integer fixed
+//!    at a time, those that round up first, the QP re-solved hot, until integral;
+//!    see [`MiqpSettings::dive_order`]), from
 //!    strong-branching probes that come out integral, and from the tree. Without
 //!    the root dive the cold search spent about half its time before its first
 //!    incumbent (Example 1's sample 16: 24 of 64 ms), strong branching without
@@ -91,7 +92,7 @@ use incumbent::Source;
 use presolve::{ProbeScratch, RowIndex, RowQueue};
 use reduce::Elimination;
 pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
-pub use settings::{MiqpSettings, MiqpSettingsBuilder};
+pub use settings::{DiveOrder, MiqpSettings, MiqpSettingsBuilder};
 use tree::{Branching, NodePool};
 
 /// Propagation rounds over all rows in presolve.

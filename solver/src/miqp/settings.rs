@@ -2,6 +2,19 @@
 
 use crate::{Error, Settings};
 
+/// The order in which the root dive fixes integers (each one rounded to its nearest
+/// integer, the other value tried if that is infeasible).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiveOrder {
+    /// The integer nearest to integral first (fractional diving).
+    NearestIntegral,
+    /// First the integers that round up, nearest to integral first; then those that
+    /// round down. In big-M rows a binary at its upper value usually switches a row
+    /// off, so the dive first lets go of what the relaxation already nearly lets go
+    /// of, and keeps the choice among the rest for last.
+    UpFirst,
+}
+
 /// Settings of [`crate::miqp::MiqpSolver`]. Build them with [`MiqpSettings::builder`],
 /// which checks every value:
 ///
@@ -59,6 +72,13 @@ pub struct MiqpSettings {
     /// closed loop the one sample whose start is rejected went from 929 nodes
     /// (23 ms) to 185 (10 ms).
     pub diving: bool,
+    /// Which integer the dive fixes next. Default [`DiveOrder::UpFirst`]: on the
+    /// planner's exported problems (cold) it took Example 1's 33 from 2 141 to 1 142
+    /// nodes and from 9.64e9 to 6.55e9 instructions (callgrind, −32 %), and the
+    /// experiment's 76 from 25 897 to 25 087 nodes (−2.8 % instructions). On Example
+    /// 1's sample 20 its first incumbent was 2.62 against 4.73 (the optimum is
+    /// 2.58), and the tree had found no better one until its 497th node.
+    pub dive_order: DiveOrder,
     /// Strong-branching probes per variable and direction before its pseudo-cost is
     /// trusted (reliability branching); `0` branches on pseudo-costs and
     /// fractionality alone. Default `1`.
@@ -114,6 +134,7 @@ impl Default for MiqpSettings {
             probing: true,
             rounding: true,
             diving: true,
+            dive_order: DiveOrder::UpFirst,
             reliability: 1,
             strong_candidates: 12,
             strong_max_iter: 150,
@@ -179,7 +200,7 @@ macro_rules! setters {
 
 setters! {
     qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
-    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, diving: bool, reliability: u32,
+    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, diving: bool, dive_order: DiveOrder, reliability: u32,
     strong_candidates: usize, strong_max_iter: usize, binary_regularization: f64,
 }
 

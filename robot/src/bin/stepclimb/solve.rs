@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use serde_json::{json, Map, Value};
-use solver::miqp::{MiqpSettings, MiqpSolution, MiqpSolver};
+use solver::miqp::{DiveOrder, MiqpSettings, MiqpSolution, MiqpSolver};
 use solver::{mps, QpSolver, Settings, Solution};
 
 #[derive(clap::Args)]
@@ -58,6 +58,18 @@ pub struct SolveArgs {
     /// Branch and bound: switch off the diving heuristic at the root.
     #[arg(long)]
     pub no_diving: bool,
+    /// Branch and bound: the order in which the root dive fixes integers.
+    #[arg(long, value_enum, default_value_t = DiveOrderArg::UpFirst)]
+    pub dive_order: DiveOrderArg,
+}
+
+/// [`DiveOrder`] on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum DiveOrderArg {
+    /// The integer nearest to integral first.
+    Nearest,
+    /// The integers that round up first, then those that round down.
+    UpFirst,
 }
 
 /// Median of the solve times; each solve includes setup (scaling, factorisation) but
@@ -158,6 +170,10 @@ fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
         b = b.binary_regularization(e);
     }
     b = b.eliminate_equalities(!a.no_elimination);
+    b = b.dive_order(match a.dive_order {
+        DiveOrderArg::Nearest => DiveOrder::NearestIntegral,
+        DiveOrderArg::UpFirst => DiveOrder::UpFirst,
+    });
     b = b.presolve(!a.no_presolve).tighten_big_m(!a.no_big_m).probing(!a.no_probing).node_propagation(!a.no_node_propagation).rounding(!a.no_rounding).diving(!a.no_diving);
     b.build().map_err(|e| e.to_string())
 }
