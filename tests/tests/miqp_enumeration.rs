@@ -58,6 +58,7 @@ proptest! {
         // QPs definite, not a search aid (without it they take the proximal path).
         let s = MiqpSettings::builder()
             .presolve(false).node_propagation(false).eliminate_equalities(false).rounding(false).diving(false).reliability(0)
+            .estimate_search(false)
             .build().unwrap();
         check(seed, nc, nb, rows, s)?;
     }

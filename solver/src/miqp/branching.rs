@@ -179,6 +179,30 @@ impl MiqpSolver {
         out
     }
 
+    /// Whether this solve may take nodes by estimate (see
+    /// [`super::MiqpSettings::estimate_search`]).
+    pub(super) fn estimates_wanted(&self) -> bool {
+        self.settings.estimate_search && self.sol.stats.incumbents_start == 0
+    }
+
+    /// Best estimate of the child of the node (objective `obj`, solution `x_node`)
+    /// that moves integer k up or down: the bound, the pseudo-cost of that move, and
+    /// for each other fractional integer the cheaper of its two moves.
+    fn child_estimate(&self, k: usize, up: bool, obj: f64) -> f64 {
+        let tol = self.settings.int_tol;
+        let mut est = obj;
+        for (t, &j) in self.qcol.iter().enumerate() {
+            let v = self.x_node[j];
+            let f = v - libm::floor(v);
+            if t == k {
+                est += if up { self.pseudocost(t, true) * (1.0 - f) } else { self.pseudocost(t, false) * f };
+            } else if f > tol && f < 1.0 - tol {
+                est += (self.pseudocost(t, false) * f).min(self.pseudocost(t, true) * (1.0 - f));
+            }
+        }
+        est
+    }
+
     pub(super) fn is_integral(&self, x: &[f64]) -> bool {
         let tol = self.settings.int_tol;
         self.qcol.iter().all(|&j| (x[j] - libm::round(x[j])).abs() <= tol)
@@ -211,7 +235,8 @@ impl MiqpSolver {
         }
         self.qp.working_set(&mut self.ws_buf);
         let other = Branching::at(k, !dive_up, value, obj);
-        if !self.pool.push(obj, cur.depth + 1, Some(other), &self.child_lb, &self.child_ub, &self.ws_buf) {
+        let estimate = if self.estimates_wanted() { self.child_estimate(k, !dive_up, obj) } else { obj };
+        if !self.pool.push(obj, estimate, cur.depth + 1, Some(other), &self.child_lb, &self.child_ub, &self.ws_buf) {
             return None;
         }
         // The dive child, hot.

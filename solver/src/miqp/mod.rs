@@ -36,12 +36,16 @@
 //!    the root dive the cold search spent about half its time before its first
 //!    incumbent (Example 1's sample 16: 24 of 64 ms), strong branching without
 //!    cutoffs included.
-//! 4. **Search**: best bound first, with a dive from every node taken off the pool
-//!    down to a leaf. A dive's child continues hot from its parent's working set and
-//!    Gram factor, which are still in the QP solver; the sibling goes into the pool
-//!    with the parent's working set and starts from it when popped. Every node QP
-//!    carries the cutoff `incumbent − gap`: the dual method's objective only grows,
-//!    so a node stops as soon as it cannot beat the incumbent.
+//! 4. **Search**: best bound first once the caller's start is the incumbent; with an
+//!    incumbent from a heuristic or the tree, best estimate (bound plus the
+//!    pseudo-cost estimate of the fractional integers) with every tenth node by
+//!    bound ([`MiqpSettings::estimate_search`]). A dive goes from every node taken
+//!    off the pool down to a leaf. A dive's child continues hot from its parent's
+//!    working set and Gram factor, which are still in the QP solver; the sibling
+//!    goes into the pool with the parent's working set and starts from it when
+//!    popped. Every node QP carries the cutoff `incumbent − gap`: the dual method's
+//!    objective only grows, so a node stops as soon as it cannot beat the
+//!    incumbent.
 //! 5. **Branching**: reliability branching. A variable's pseudo-costs (objective gain
 //!    per unit change, per direction) are trusted after `reliability` probes; until
 //!    then up to `strong_candidates` fractional variables are probed by strong
@@ -103,6 +107,9 @@ const NODE_PROPAGATION_PASSES: usize = 2;
 const NODE_QP_ITER_PER_ROW: usize = 1;
 /// Propagation rounds of each probe in presolve.
 const PROBING_PASSES: usize = 4;
+/// With estimate selection, every this many picks one goes by best bound (see
+/// [`MiqpSettings::estimate_search`] for what 3 to 20 measured).
+const BEST_BOUND_EVERY: u64 = 10;
 
 /// How a node's relaxation ended.
 enum NodeQp {
@@ -213,6 +220,8 @@ pub struct MiqpSolver {
     child_lb: Vec<f64>,
     child_ub: Vec<f64>,
     pool: NodePool,
+    /// Node picks of this solve that could go by estimate.
+    picks: u64,
     /// Pseudo-costs per integer: [down, up] sums of gain per unit, and counts.
     pc_sum: Vec<f64>,
     pc_cnt: Vec<u32>,
@@ -295,6 +304,7 @@ impl MiqpSolver {
             child_lb: vec![0.0; ni],
             child_ub: vec![0.0; ni],
             pool: NodePool::new(0, ni, 0),
+            picks: 0,
             pc_sum: vec![0.0; 2 * ni],
             pc_cnt: vec![0; 2 * ni],
             pc_carry: None,
@@ -539,6 +549,7 @@ impl MiqpSolver {
             self.qp.restore_warm_state(&self.warm_root);
         }
         self.pool.clear();
+        self.picks = 0;
         self.prop_from_parent = false;
         let mut current = Some(Current { depth: 0, bound: f64::NEG_INFINITY, branching: None });
         let mut root_done = false;

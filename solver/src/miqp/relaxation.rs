@@ -3,7 +3,8 @@
 
 use super::presolve::{self, Propagation, Rows, Seed};
 use super::reduce::Elimination;
-use super::{Current, MiqpSolver, NodeQp, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
+use super::tree::Pick;
+use super::{Current, MiqpSolver, NodeQp, BEST_BOUND_EVERY, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
 use crate::clock::Clock;
 use crate::solution::Status;
 use crate::{Error, QpSolver, VarKind};
@@ -447,13 +448,30 @@ impl MiqpSolver {
         true
     }
 
-    /// Take the next node off the pool (best bound, or deepest when the pool runs
-    /// low) and load its bounds and working set. None when the tree is done.
+    /// Whether the next node is taken by estimate (counting the picks that could
+    /// be, so that every `BEST_BOUND_EVERY`-th goes by bound).
+    fn estimate_picks_now(&mut self) -> bool {
+        if !(self.sol.has_incumbent && self.estimates_wanted()) {
+            return false;
+        }
+        self.picks += 1;
+        self.picks % BEST_BOUND_EVERY != 0
+    }
+
+    /// Take the next node off the pool (by bound or estimate, or the deepest when
+    /// the pool runs low) and load its bounds and working set. None when the tree
+    /// is done.
     pub(super) fn next_node(&mut self) -> Option<Current> {
         let ni = self.ints.len();
         loop {
-            let deepest = self.pool.free_slots() < 2 * (ni + 2);
-            let slot = self.pool.pop(deepest)?;
+            let pick = if self.pool.free_slots() < 2 * (ni + 2) {
+                Pick::Deepest
+            } else if self.estimate_picks_now() {
+                Pick::Estimate
+            } else {
+                Pick::BestBound
+            };
+            let slot = self.pool.pop(pick)?;
             self.prop_from_parent = false;
             let meta = *self.pool.meta(slot);
             if meta.bound >= self.prune_level() {

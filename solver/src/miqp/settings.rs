@@ -79,6 +79,21 @@ pub struct MiqpSettings {
     /// 1's sample 20 its first incumbent was 2.62 against 4.73 (the optimum is
     /// 2.58), and the tree had found no better one until its 497th node.
     pub dive_order: DiveOrder,
+    /// Node selection while the incumbent is not the caller's start (it came from
+    /// rounding, the dive or the tree): open nodes are taken by best estimate, the
+    /// node's bound plus what its parent's other fractional integers are expected to
+    /// cost by their pseudo-costs, and every tenth by best bound. Off, or with the
+    /// caller's start as incumbent, the search is best bound first: a start that is
+    /// already the optimum is proven fastest in bound order (estimate selection
+    /// there cost the planner's warm closed loops 3.4 % (Example 1) and 2.0 %
+    /// (experiment) more instructions). Default `true`. Measured on the planner's
+    /// exported problems, cold (callgrind): the experiment's 76 from 25 090 to
+    /// 14 445 nodes and 8.02e9 to 5.79e9 instructions (−28 %), Example 1's 33 from
+    /// 1 142 to 1 023 nodes and 6.77e9 to 6.62e9 (−2.2 %); the closed loops within
+    /// ±0.3 %. Best estimate alone: 16 364 nodes on the
+    /// experiment's; a best-bound pick every 3rd, 5th, 7th or 20th node: −21 %,
+    /// −23 %, −25 %, −29 %.
+    pub estimate_search: bool,
     /// Strong-branching probes per variable and direction before its pseudo-cost is
     /// trusted (reliability branching); `0` branches on pseudo-costs and
     /// fractionality alone. Default `1`.
@@ -135,6 +150,7 @@ impl Default for MiqpSettings {
             rounding: true,
             diving: true,
             dive_order: DiveOrder::UpFirst,
+            estimate_search: true,
             reliability: 1,
             strong_candidates: 12,
             strong_max_iter: 150,
@@ -200,7 +216,7 @@ macro_rules! setters {
 
 setters! {
     qp: Settings, time_limit: f64, node_limit: usize, abs_gap: f64, rel_gap: f64, int_tol: f64,
-    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, diving: bool, dive_order: DiveOrder, reliability: u32,
+    max_open_nodes: usize, presolve: bool, eliminate_equalities: bool, node_propagation: bool, reduced_cost_fixing: bool, tighten_big_m: bool, probing: bool, rounding: bool, diving: bool, dive_order: DiveOrder, estimate_search: bool, reliability: u32,
     strong_candidates: usize, strong_max_iter: usize, binary_regularization: f64,
 }
 

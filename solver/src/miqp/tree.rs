@@ -1,6 +1,9 @@
 //! The open-node pool: fixed-capacity storage for the nodes waiting to be solved,
-//! with a binary heap on their bounds (best first). Each node keeps the bounds of
-//! the integer columns and the working set its parent ended with, so it starts hot.
+//! with a binary heap on their bounds (best first). A node also carries an estimate
+//! of its best integral objective, and can be taken by that instead (a scan: the
+//! pools of our problems hold hundreds of nodes, not thousands). Each node keeps the
+//! bounds of the integer columns and the working set its parent ended with, so it
+//! starts hot.
 //! Everything is allocated in [`NodePool::new`]: the slot storage is reserved there
 //! and filled in as slots are first used (within the reserved capacity, so no
 //! push ever allocates). Zeroing all 4096 slots at setup had cost a cold solve of
@@ -32,11 +35,24 @@ impl Branching {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct NodeMeta {
     pub bound: f64,
+    /// Estimated objective of the node's best integral point (see [`Pick::Estimate`]).
+    pub estimate: f64,
     pub depth: u32,
     /// Creation order: ties on the bound go to the older node (deterministic).
     pub seq: u64,
     pub branching: Option<Branching>,
     ws_len: usize,
+}
+
+/// Which open node [`NodePool::pop`] takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Pick {
+    /// Smallest bound (ties: the older node).
+    BestBound,
+    /// Smallest estimate (ties: the older node).
+    Estimate,
+    /// The deepest, newest node (depth first, to bound the pool's growth).
+    Deepest,
 }
 
 #[derive(Debug, Clone)]
@@ -95,7 +111,7 @@ impl NodePool {
         let slot = self.fresh;
         self.fresh += 1;
         if slot == self.meta.len() {
-            let empty = NodeMeta { bound: 0.0, depth: 0, seq: 0, branching: None, ws_len: 0 };
+            let empty = NodeMeta { bound: 0.0, estimate: 0.0, depth: 0, seq: 0, branching: None, ws_len: 0 };
             self.meta.push(empty);
             self.bounds.resize(self.bounds.len() + 2 * self.ni, 0.0);
             self.ws_id.resize(self.ws_id.len() + self.n, 0);
@@ -119,9 +135,11 @@ impl NodePool {
     }
 
     /// Store a node; false when the pool is full.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn push(
         &mut self,
         bound: f64,
+        estimate: f64,
         depth: u32,
         branching: Option<Branching>,
         int_lb: &[f64],
@@ -138,29 +156,21 @@ impl NodePool {
             self.ws_side[slot * n + t] = b;
         }
         self.seq += 1;
-        self.meta[slot] = NodeMeta { bound, depth, seq: self.seq, branching, ws_len: k };
+        self.meta[slot] = NodeMeta { bound, estimate, depth, seq: self.seq, branching, ws_len: k };
         self.heap.push(slot);
         self.sift_up(self.heap.len() - 1);
         true
     }
 
-    /// Remove the best node (smallest bound), or, with `deepest`, the deepest one
-    /// (depth-first, to bound the pool's growth).
-    pub(crate) fn pop(&mut self, deepest: bool) -> Option<usize> {
+    /// Remove the node that `pick` names.
+    pub(crate) fn pop(&mut self, pick: Pick) -> Option<usize> {
         if self.heap.is_empty() {
             return None;
         }
-        let at = if deepest {
-            let mut best = 0;
-            for (h, &s) in self.heap.iter().enumerate() {
-                let (a, b) = (&self.meta[s], &self.meta[self.heap[best]]);
-                if (a.depth, a.seq) > (b.depth, b.seq) {
-                    best = h;
-                }
-            }
-            best
-        } else {
-            0
+        let at = match pick {
+            Pick::BestBound => 0,
+            Pick::Deepest => self.scan(|a, b| (a.depth, a.seq) > (b.depth, b.seq)),
+            Pick::Estimate => self.scan(|a, b| a.estimate < b.estimate || (a.estimate == b.estimate && a.seq < b.seq)),
         };
         let slot = self.heap.swap_remove(at);
         if at < self.heap.len() {
@@ -169,6 +179,17 @@ impl NodePool {
         }
         self.free.push(slot);
         Some(slot)
+    }
+
+    /// Heap position of the node that `better` prefers to all others.
+    fn scan(&self, better: impl Fn(&NodeMeta, &NodeMeta) -> bool) -> usize {
+        let mut best = 0;
+        for (h, &s) in self.heap.iter().enumerate() {
+            if better(&self.meta[s], &self.meta[self.heap[best]]) {
+                best = h;
+            }
+        }
+        best
     }
 
     /// Drop every open node whose bound is at least `cutoff`.
@@ -254,22 +275,38 @@ mod tests {
     fn pops_best_bound_first_then_oldest() {
         let mut pool = NodePool::new(4, 1, 2);
         for b in [3.0, 1.0, 2.0, 1.0] {
-            assert!(pool.push(b, 0, None, &[0.0], &[1.0], &[]));
+            assert!(pool.push(b, b, 0, None, &[0.0], &[1.0], &[]));
         }
-        assert!(!pool.push(0.0, 0, None, &[0.0], &[1.0], &[]), "full");
-        let order: Vec<(f64, u64)> = core::iter::from_fn(|| pool.pop(false).map(|s| (pool.meta(s).bound, pool.meta(s).seq))).collect();
+        assert!(!pool.push(0.0, 0.0, 0, None, &[0.0], &[1.0], &[]), "full");
+        let order: Vec<(f64, u64)> = core::iter::from_fn(|| pool.pop(Pick::BestBound).map(|s| (pool.meta(s).bound, pool.meta(s).seq))).collect();
         assert_eq!(order, vec![(1.0, 2), (1.0, 4), (2.0, 3), (3.0, 1)]);
+    }
+
+    #[test]
+    fn estimate_picks_leave_the_bound_order_intact() {
+        let mut pool = NodePool::new(8, 1, 1);
+        for (b, e) in [(1.0, 9.0), (2.0, 3.0), (3.0, 3.0), (4.0, 1.0)] {
+            assert!(pool.push(b, e, 0, None, &[0.0], &[1.0], &[]));
+        }
+        let first = pool.pop(Pick::Estimate).unwrap();
+        assert_eq!((pool.meta(first).bound, pool.meta(first).estimate), (4.0, 1.0));
+        // A tie on the estimate goes to the older node.
+        let second = pool.pop(Pick::Estimate).unwrap();
+        assert_eq!(pool.meta(second).bound, 2.0);
+        assert_eq!(pool.best_bound(), 1.0);
+        let order: Vec<f64> = core::iter::from_fn(|| pool.pop(Pick::BestBound).map(|s| pool.meta(s).bound)).collect();
+        assert_eq!(order, vec![1.0, 3.0]);
     }
 
     #[test]
     fn prune_keeps_the_heap_valid() {
         let mut pool = NodePool::new(8, 1, 1);
         for b in [5.0, 1.0, 4.0, 2.0, 3.0] {
-            pool.push(b, 0, None, &[0.0], &[1.0], &[(0, ActiveBound::Upper)]);
+            pool.push(b, b, 0, None, &[0.0], &[1.0], &[(0, ActiveBound::Upper)]);
         }
         pool.prune(3.5);
         assert_eq!(pool.len(), 3);
-        let order: Vec<f64> = core::iter::from_fn(|| pool.pop(false).map(|s| pool.meta(s).bound)).collect();
+        let order: Vec<f64> = core::iter::from_fn(|| pool.pop(Pick::BestBound).map(|s| pool.meta(s).bound)).collect();
         assert_eq!(order, vec![1.0, 2.0, 3.0]);
         assert_eq!(pool.free_slots(), 8);
     }

@@ -58,6 +58,9 @@ pub struct SolveArgs {
     /// Branch and bound: switch off the diving heuristic at the root.
     #[arg(long)]
     pub no_diving: bool,
+    /// Branch and bound: take nodes by best bound only (no best-estimate picks).
+    #[arg(long)]
+    pub no_estimate_search: bool,
     /// Branch and bound: the order in which the root dive fixes integers.
     #[arg(long, value_enum, default_value_t = DiveOrderArg::UpFirst)]
     pub dive_order: DiveOrderArg,
@@ -169,7 +172,7 @@ fn miqp_settings(a: &SolveArgs, qp: Settings) -> Result<MiqpSettings, String> {
     if let Some(e) = a.binary_regularization {
         b = b.binary_regularization(e);
     }
-    b = b.eliminate_equalities(!a.no_elimination);
+    b = b.eliminate_equalities(!a.no_elimination).estimate_search(!a.no_estimate_search);
     b = b.dive_order(match a.dive_order {
         DiveOrderArg::Nearest => DiveOrder::NearestIntegral,
         DiveOrderArg::UpFirst => DiveOrder::UpFirst,
