@@ -90,9 +90,8 @@ pub struct MiqpSettings {
     /// exported problems, cold (callgrind): the experiment's 76 from 25 090 to
     /// 14 445 nodes and 8.02e9 to 5.79e9 instructions (−28 %), Example 1's 33 from
     /// 1 142 to 1 023 nodes and 6.77e9 to 6.62e9 (−2.2 %); the closed loops within
-    /// ±0.3 %. Best estimate alone: 16 364 nodes on the
-    /// experiment's; a best-bound pick every 3rd, 5th, 7th or 20th node: −21 %,
-    /// −23 %, −25 %, −29 %.
+    /// ±0.3 %. Best estimate alone: 16 364 nodes on the experiment's; a best-bound
+    /// pick every 3rd, 5th, 7th or 20th node: −21 %, −23 %, −25 %, −29 %.
     pub estimate_search: bool,
     /// Strong-branching probes per variable and direction before its pseudo-cost is
     /// trusted (reliability branching); `0` branches on pseudo-costs and
