@@ -159,13 +159,17 @@ pub fn run(a: &SimulateArgs) -> Result<ExitCode, String> {
     Ok(if summary.success { ExitCode::SUCCESS } else { ExitCode::from(1) })
 }
 
+/// A time of the run (landing, body up), or "never".
+fn when(v: Option<f64>) -> String {
+    v.map_or("never".to_string(), |t| format!("{t:.1} s"))
+}
+
 fn print_summary(s: &Summary) {
-    let f = |v: Option<f64>| v.map_or("never".to_string(), |t| format!("{t:.1} s"));
     println!("scenario {} (seed {}, planner {}, slip {:.2})", s.scenario, s.seed, s.planner, s.slip);
     println!("  success        {}", s.success);
     println!("  collisions     {} (deepest {:.4} m)", s.collisions, s.max_penetration_m);
-    println!("  head landed    {}", f(s.head_landed_s));
-    println!("  body up        {}", f(s.body_up_s));
+    println!("  head landed    {}", when(s.head_landed_s));
+    println!("  body up        {}", when(s.body_up_s));
     println!("  height         true {:?} estimated {:?} ± {:?} m", s.true_heights, s.final_heights, s.final_z_err);
     println!("  odometry       {:.3} m believed, {:.3} m true", s.odometry_m, s.true_travel_m);
     println!(
@@ -216,12 +220,12 @@ fn monte_carlo(a: &SimulateArgs, k: usize) -> Result<ExitCode, String> {
                         // Always, on stderr: a long run stopped early still says what it did.
                         match &r {
                             Ok(s) => eprintln!(
-                                "case {i:4}: {} h {:.3} m, slip {:.2}, landed {:?} s, up {:?} s, {} collisions{}, {:.1} s wall, slowest solve {:.1} ms",
+                                "case {i:4}: {} h {:.3} m, slip {:.2}, landed {}, up {}, {} collisions{}, {:.1} s wall, slowest solve {:.1} ms",
                                 if s.success { "ok    " } else { "FAILED" },
                                 s.true_heights.first().copied().unwrap_or(0.0),
                                 s.slip,
-                                s.head_landed_s,
-                                s.body_up_s,
+                                when(s.head_landed_s),
+                                when(s.body_up_s),
                                 s.collisions,
                                 if s.passed_early { ", passed the observation edge early" } else { "" },
                                 s.wall_time_s,
