@@ -93,7 +93,7 @@ use crate::qp::{QpSolver, WarmState};
 use crate::solution::ActiveBound;
 use crate::{Error, QpProblem, VarKind};
 use incumbent::Source;
-use presolve::{ProbeScratch, RowIndex, RowQueue};
+use presolve::{ProbeScratch, Reach, RowIndex, RowQueue};
 use reduce::Elimination;
 pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
 pub use settings::{DiveOrder, MiqpSettings, MiqpSettingsBuilder};
@@ -105,8 +105,17 @@ const PROPAGATION_PASSES: usize = 8;
 const NODE_PROPAGATION_PASSES: usize = 2;
 /// Iteration cap of a node QP, per column and row of the relaxation.
 const NODE_QP_ITER_PER_ROW: usize = 1;
-/// Propagation rounds of each probe in presolve.
+/// Propagation rounds of each binary's probe in presolve.
 const PROBING_PASSES: usize = 4;
+/// How far each probe of cover probing propagates: the probed binary's own rows.
+/// That bounds the state in the region probed, which is what the union needs;
+/// the hops on through the dynamics (to convergence, as before) found nothing the
+/// search used. Closed loops (callgrind), same nodes and objectives: Example 1
+/// 3.590e9 to 3.264e9 instructions (−9.1 %), the experiment 2.523e9 to 2.438e9
+/// (−3.4 %); the exported problems solved cold: −5.1 % and −1.7 %. Without any
+/// propagation the probes are worthless (Example 1's loop: 1 468 nodes instead of
+/// 248); the binaries' probes need their passes (with the seed rows only: 405).
+const COVER_PROBE_REACH: Reach = Reach::SeedRows;
 /// With estimate selection, every this many picks one goes by best bound (see
 /// [`MiqpSettings::estimate_search`] for what 3 to 20 measured).
 const BEST_BOUND_EVERY: u64 = 10;

@@ -172,9 +172,19 @@ pub(crate) enum Propagation {
 /// The least part of a continuous column's range that a propagated bound must cut.
 const MIN_RANGE_CUT: f64 = 1e-2;
 
-/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u` until nothing changes, visiting
-/// only rows that hold a column whose bound changed (starting from `seed`), and at
-/// most `passes`·m rows in all. Integer bounds are rounded inward. Continuous bounds
+/// How far propagation may go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Reach {
+    /// Until nothing changes, visiting at most `passes`·m rows in all.
+    Passes(usize),
+    /// The seed's rows only, each once: the bounds they imply directly, no hops
+    /// further through the columns they tightened.
+    SeedRows,
+}
+
+/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u`, visiting only rows that hold a
+/// column whose bound changed (starting from `seed`), as far as `reach` lets
+/// propagation go. Integer bounds are rounded inward. Continuous bounds
 /// are tightened with a small outward safety margin: they serve the big-M
 /// tightening and are never imposed on the QP.
 #[allow(clippy::too_many_arguments)]
@@ -184,7 +194,7 @@ pub(crate) fn propagate(
     ub: &mut [f64],
     is_int: &[bool],
     int_tol: f64,
-    passes: usize,
+    reach: Reach,
     queue: &mut RowQueue,
     seed: Seed,
 ) -> Propagation {
@@ -201,7 +211,11 @@ pub(crate) fn propagate(
         }
     }
     let mut tightened = 0usize;
-    let mut budget = passes * m;
+    // The queue is FIFO: its first `len` visits are the seed's rows.
+    let mut budget = match reach {
+        Reach::Passes(passes) => passes * m,
+        Reach::SeedRows => queue.len,
+    };
     while let Some(i) = queue.pop() {
         if budget == 0 {
             break;
@@ -385,7 +399,7 @@ pub(crate) fn probe_binaries(
     is_int: &[bool],
     ints: &[usize],
     int_tol: f64,
-    passes: usize,
+    reach: Reach,
     s: &mut ProbeScratch,
 ) -> ProbeOutcome {
     let mut out = ProbeOutcome::default();
@@ -398,11 +412,11 @@ pub(crate) fn probe_binaries(
         s.ub0.copy_from_slice(ub);
         s.ub0[j] = 0.0;
         let seed = Seed::Columns(core::slice::from_ref(&j));
-        let dead0 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
+        let dead0 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible);
         s.lb1.copy_from_slice(lb);
         s.ub1.copy_from_slice(ub);
         s.lb1[j] = 1.0;
-        let dead1 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible);
+        let dead1 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible);
         match (dead0, dead1) {
             (true, true) => {
                 out.infeasible = true;
@@ -461,7 +475,7 @@ pub(crate) fn probe_covers(
     ub: &mut [f64],
     is_int: &[bool],
     int_tol: f64,
-    passes: usize,
+    reach: Reach,
     s: &mut ProbeScratch,
 ) -> Option<usize> {
     let Rows { index: ri, vals, l, u } = rows;
@@ -507,7 +521,7 @@ pub(crate) fn probe_covers(
             // The good value lowers the row.
             if a > 0.0 { s.ub0[j] = 0.0 } else { s.lb0[j] = 1.0 }
             let seed = Seed::Columns(core::slice::from_ref(&j));
-            if matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, passes, &mut s.queue, seed), Propagation::Infeasible) {
+            if matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible) {
                 continue;
             }
             any = true;
@@ -586,7 +600,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, -10.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![1.0, 0.0], vec![5.0, 1.0]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Tightened(1)));
         assert_eq!((lb[1], ub[1]), (1.0, 1.0));
     }
@@ -602,7 +616,7 @@ mod tests {
         let inf = f64::INFINITY;
         let (mut lb, mut ub) = (vec![-inf, -inf, -0.1, 0.0], vec![inf, inf, 0.1, 1.0]);
         let (l, u) = ([0.7, 0.0, -inf], [0.7, 0.0, -0.75]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, false, false, true], 1e-6, 5, &mut RowQueue::new(3), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, false, false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(3), Seed::All);
         assert!(matches!(r, Propagation::Tightened(_)));
         assert!((lb[0] - 0.7).abs() < 1e-8 && (ub[0] - 0.7).abs() < 1e-8, "x0 in [{}, {}]", lb[0], ub[0]);
         // x1 ≤ 0.7 + 0.1 from the chain, x1 ≥ 0.75 from the last row.
@@ -617,10 +631,28 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![0.0, 0.0], vec![1.0, 1.0]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[3.0], u: &[f64::INFINITY] }, &mut lb, &mut ub, &[true, true], 1e-6, 5, &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[3.0], u: &[f64::INFINITY] }, &mut lb, &mut ub, &[true, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All);
         assert!(matches!(r, Propagation::Infeasible));
     }
 
+
+    #[test]
+    fn seed_rows_reach_stops_after_the_first_hop() {
+        // A chain of integers x0 ≤ x1 ≤ x2 (rows x0 − x1 ≤ 0, x1 − x2 ≤ 0), all in
+        // [0, 3], with x0 raised to 2: the seed's row lifts x1, the next hop x2.
+        let trip = [(0, 0, 1.0), (0, 1, -1.0), (1, 1, 1.0), (1, 2, -1.0)];
+        let a = csc_from_triplets(2, 3, &trip).unwrap();
+        let ri = RowIndex::new(&a);
+        let rows = Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY; 2], u: &[0.0; 2] };
+        let run = |reach| {
+            let (mut lb, mut ub) = (vec![2.0, 0.0, 0.0], vec![3.0; 3]);
+            let r = propagate(rows, &mut lb, &mut ub, &[true; 3], 1e-6, reach, &mut RowQueue::new(2), Seed::Columns(&[0]));
+            assert!(matches!(r, Propagation::Tightened(_)));
+            lb
+        };
+        assert_eq!(run(Reach::SeedRows), vec![2.0, 2.0, 0.0]);
+        assert_eq!(run(Reach::Passes(1)), vec![2.0, 2.0, 2.0]);
+    }
     /// Columns z, y, w: rows −z − 10y ≤ −3 (z ≥ 3 unless y), −z − 10w ≤ −5
     /// (z ≥ 5 unless w), y + w ≤ 1 (at most one row switched off); z in [0, 10].
     /// Whichever binary is 1, the other row holds, so z ≥ 3 always.
@@ -640,7 +672,7 @@ mod tests {
         let mut vals = a.val().to_vec();
         let is_int = [false, true, true];
         let mut s = ProbeScratch::new(3, l.len());
-        let r = probe_binaries(&a, &ri, &mut vals, &mut l, &mut u, &mut lb, &mut ub, &is_int, &[1, 2], 1e-6, 4, &mut s);
+        let r = probe_binaries(&a, &ri, &mut vals, &mut l, &mut u, &mut lb, &mut ub, &is_int, &[1, 2], 1e-6, Reach::Passes(4), &mut s);
         assert!(!r.infeasible && r.fixed == 0);
         // y = 1 forces w = 0, so z ≥ 5 and row 0 needs no big-M at all: z ≥ 3.
         let y_in_row0 = a.symbolic().col_ptr()[1];
@@ -664,13 +696,13 @@ mod tests {
         let (a, l, u, mut lb, mut ub) = two_regions();
         let ri = RowIndex::new(&a);
         let mut s = ProbeScratch::new(3, l.len());
-        let r = probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s);
+        let r = probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, Reach::SeedRows, &mut s);
         assert_eq!(r, Some(1));
         // y + w ≤ 1: y = 0 (z ≥ 3) or w = 0 (z ≥ 5).
         assert!(lb[0] > 3.0 - 1e-6 && lb[0] < 3.0 + 1e-6, "{}", lb[0]);
         // With z ≤ 2 neither case is possible.
         let (mut lb, mut ub) = (vec![0.0; 3], vec![2.0, 1.0, 1.0]);
-        assert_eq!(probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, 4, &mut s), None);
+        assert_eq!(probe_covers(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, true, true], 1e-6, Reach::SeedRows, &mut s), None);
     }
 
     #[test]

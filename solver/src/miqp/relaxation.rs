@@ -1,10 +1,10 @@
 //! The relaxation: presolve on the original data, the reduced and regularised QP it
 //! becomes, node propagation, and node QP solves with the cutoff.
 
-use super::presolve::{self, Propagation, Rows, Seed};
+use super::presolve::{self, Propagation, Reach, Rows, Seed};
 use super::reduce::Elimination;
 use super::tree::Pick;
-use super::{Current, MiqpSolver, NodeQp, BEST_BOUND_EVERY, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
+use super::{Current, MiqpSolver, NodeQp, BEST_BOUND_EVERY, COVER_PROBE_REACH, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
 use crate::clock::Clock;
 use crate::solution::Status;
 use crate::{Error, QpSolver, VarKind};
@@ -43,7 +43,7 @@ impl MiqpSolver {
             &mut self.prop_ub,
             &self.is_int,
             tol,
-            PROPAGATION_PASSES,
+            Reach::Passes(PROPAGATION_PASSES),
             &mut self.queue,
             Seed::All,
         );
@@ -91,7 +91,7 @@ impl MiqpSolver {
             &mut self.prop_ub,
             &self.is_int,
             self.settings.int_tol,
-            PROBING_PASSES,
+            COVER_PROBE_REACH,
             &mut self.probe,
         ) {
             None => return false,
@@ -108,7 +108,7 @@ impl MiqpSolver {
             &self.is_int,
             &self.ints,
             self.settings.int_tol,
-            PROBING_PASSES,
+            Reach::Passes(PROBING_PASSES),
             &mut self.probe,
         );
         self.sol.stats.fixed_by_probing = r.fixed;
@@ -309,7 +309,7 @@ impl MiqpSolver {
             &mut self.prop_ub,
             &self.is_int,
             self.settings.int_tol,
-            passes,
+            Reach::Passes(passes),
             &mut self.queue,
             Seed::Columns(&self.seed_cols),
         )
