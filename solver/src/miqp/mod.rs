@@ -8,7 +8,8 @@
 //!    bounds imply, and can prove infeasibility), and the big-M coefficients of
 //!    binaries in one-sided rows are cut to what the propagated bounds allow.
 //!    Then probing: cover rows ("one of these binaries must switch") bound the
-//!    box by the union of their cases, and each free binary's two values are
+//!    box by the union of their cases (each case propagated through the
+//!    binary's own rows), and each free binary's two values are
 //!    propagated in turn, which cuts the big-M of its rows to what the other
 //!    constraints imply when it switches a row off. On the planner's Example 1
 //!    this lifted the root bound from 0.54 to 3.44 (optimum 3.44) on the last
