@@ -110,8 +110,8 @@ const NODE_QP_ITER_PER_ROW: usize = 1;
 const PROBING_PASSES: usize = 4;
 /// How far each probe of cover probing propagates: the probed binary's own rows.
 /// That bounds the state in the region probed, which is what the union needs;
-/// the hops on through the dynamics (to convergence, as before) found nothing the
-/// search used. Closed loops (callgrind), same nodes and objectives: Example 1
+/// propagating on through the dynamics to convergence found nothing the search
+/// used. Closed loops (callgrind), same nodes and objectives: Example 1
 /// 3.590e9 to 3.264e9 instructions (−9.1 %), the experiment 2.523e9 to 2.438e9
 /// (−3.4 %); the exported problems solved cold: −5.1 % and −1.7 %. Without any
 /// propagation the probes are worthless (Example 1's loop: 1 468 nodes instead of

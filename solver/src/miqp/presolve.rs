@@ -635,7 +635,6 @@ mod tests {
         assert!(matches!(r, Propagation::Infeasible));
     }
 
-
     #[test]
     fn seed_rows_reach_stops_after_the_first_hop() {
         // A chain of integers x0 ≤ x1 ≤ x2 (rows x0 − x1 ≤ 0, x1 − x2 ≤ 0), all in
@@ -653,6 +652,7 @@ mod tests {
         assert_eq!(run(Reach::SeedRows), vec![2.0, 2.0, 0.0]);
         assert_eq!(run(Reach::Passes(1)), vec![2.0, 2.0, 2.0]);
     }
+
     /// Columns z, y, w: rows −z − 10y ≤ −3 (z ≥ 3 unless y), −z − 10w ≤ −5
     /// (z ≥ 5 unless w), y + w ≤ 1 (at most one row switched off); z in [0, 10].
     /// Whichever binary is 1, the other row holds, so z ≥ 3 always.
