@@ -48,6 +48,12 @@ impl MiqpSolver {
         if c > 0 { s / c as f64 } else { 1.0 }
     }
 
+    /// Expected objective gains of moving integer k, at fractional part `f`, down
+    /// and up (its pseudo-costs times the distances).
+    fn expected_gains(&self, k: usize, f: f64) -> (f64, f64) {
+        (self.pseudocost(k, false) * f, self.pseudocost(k, true) * (1.0 - f))
+    }
+
     /// Choose the branching variable: pseudo-cost product score, with strong
     /// branching for the variables whose pseudo-costs are not yet reliable.
     pub(super) fn decide(&mut self, obj: f64, clock: &dyn Clock, t0: f64) -> Decision {
@@ -112,7 +118,7 @@ impl MiqpSolver {
                     }
                 }
             } else {
-                (self.pseudocost(k, false) * f, self.pseudocost(k, true) * (1.0 - f))
+                self.expected_gains(k, f)
             };
             let score = down.max(1e-6) * up.max(1e-6);
             if score > best_score {
@@ -194,11 +200,11 @@ impl MiqpSolver {
         for (t, &j) in self.qcol.iter().enumerate() {
             let v = self.x_node[j];
             let f = v - libm::floor(v);
-            if t == k {
-                est += if up { self.pseudocost(t, true) * (1.0 - f) } else { self.pseudocost(t, false) * f };
-            } else if f > tol && f < 1.0 - tol {
-                est += (self.pseudocost(t, false) * f).min(self.pseudocost(t, true) * (1.0 - f));
+            if t != k && !(f > tol && f < 1.0 - tol) {
+                continue;
             }
+            let (down, up_gain) = self.expected_gains(t, f);
+            est += if t != k { down.min(up_gain) } else if up { up_gain } else { down };
         }
         est
     }
