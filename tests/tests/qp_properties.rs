@@ -1,7 +1,7 @@
 //! Property tests of the QP solver on random problems with known answers.
 
 use proptest::prelude::*;
-use solver::{QpSolver, Settings, Status};
+use solver::{QpSolver, Settings, Status, WarmState};
 use stepclimb_tests::planted;
 
 /// A hot restart must agree with a cold solve of the changed problem: same status,
@@ -424,6 +424,60 @@ proptest! {
             if stage < 2 && s.diagnostics().0 == 0.0 {
                 let pinned = sol.working_set.iter().find(|&&(i, _)| i >= m && fixed[i - m]);
                 prop_assert!(pinned.is_none(), "stage {}: frozen column in the working set: {:?}", stage, pinned);
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    /// Held columns (`hold_fixed_uncoupled_columns`) freeze and thaw with the
+    /// bounds, and a warm state saved under one frozen set restores under another;
+    /// none of it changes what the solver finds. Each stage matches a cold solve:
+    /// some columns fixed; then some of them freed and others fixed; then the
+    /// first stage's warm state restored on the second stage's bounds; then all
+    /// freed. Held columns leave the working set; with a full P (diagonal false,
+    /// coupled columns) the coupled ones stay pinned instead.
+    #[test]
+    fn held_uncoupled_columns_match_a_cold_solve(
+        seed in any::<u64>(), n in 1usize..20, m in 0usize..20, diagonal in any::<bool>(), infeasible in any::<bool>(),
+    ) {
+        let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
+        let prob = if diagonal { diagonal_part(&prob) } else { prob };
+        let m = prob.m();
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        s.hold_fixed_uncoupled_columns(true);
+        let x0 = s.solve().x.clone();
+        let (mut rng, lb0, ub0, fixed0) = fix_some_columns(&prob, seed, &x0);
+        let (mut lb1, mut ub1, mut fixed1) = (lb0.clone(), ub0.clone(), fixed0.clone());
+        for j in 0..n {
+            if rng.unif() < 0.5 {
+                if fixed1[j] {
+                    (lb1[j], ub1[j], fixed1[j]) = (prob.lb[j], prob.ub[j], false);
+                } else {
+                    let v = if x0[j].is_finite() { x0[j] + rng.range(-0.5, 0.5) } else { rng.range(-3.0, 3.0) };
+                    (lb1[j], ub1[j], fixed1[j]) = (v, v, true);
+                }
+            }
+        }
+        let mut saved = WarmState::new(&s);
+        let mut changed = prob.clone();
+        let stages = [(&lb0, &ub0, Some(&fixed0)), (&lb1, &ub1, Some(&fixed1)), (&lb1, &ub1, Some(&fixed1)), (&prob.lb, &prob.ub, None)];
+        for (stage, (lb, ub, fixed)) in stages.into_iter().enumerate() {
+            s.update_bounds(None, None, Some(lb), Some(ub)).unwrap();
+            if stage == 2 {
+                s.restore_warm_state(&saved);
+            }
+            let sol = s.solve().clone();
+            if stage == 0 {
+                s.save_warm_state(&mut saved);
+            }
+            (changed.lb, changed.ub) = (lb.clone(), ub.clone());
+            matches_cold(&sol, &changed)?;
+            if let (Some(fixed), true) = (fixed, diagonal && s.diagnostics().0 == 0.0) {
+                let pinned = sol.working_set.iter().find(|&&(i, _)| i >= m && fixed[i - m]);
+                prop_assert!(pinned.is_none(), "stage {}: held column in the working set: {:?}", stage, pinned);
             }
         }
     }

@@ -27,7 +27,12 @@
 //!    The binaries presolve fixed are held as constants in the relaxation for the
 //!    whole tree ([`QpSolver::freeze_fixed_columns`]), out of every node's working
 //!    set: 14 % of the instructions of Example 1's closed loop, 4 % of the
-//!    experiment's.
+//!    experiment's. So are those that branching, probing and heuristics fix,
+//!    from node to node ([`QpSolver::hold_fixed_uncoupled_columns`]: the
+//!    regularisation is their only curvature, so none is coupled): before, they
+//!    were a quarter of the working set on Example 1's loop (15 of 59 members on
+//!    average) and 12 of 29 on the experiment's; held, the loops took 8.5 % and
+//!    4.4 % fewer instructions.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
 //!    its integers fixed, its continuous part re-optimised), from rounding the root
 //!    relaxation, from a dive at the root when neither gave one (one integer fixed

@@ -207,6 +207,9 @@ impl MiqpSolver {
         let cap = NODE_QP_ITER_PER_ROW * (relax.n() + relax.m()) + 100;
         qp_settings.max_iter = qp_settings.max_iter.min(cap);
         self.qp = QpSolver::new_relaxation(&relax, qp_settings)?;
+        // The binaries' only curvature is the regularisation, so the relaxation
+        // couples them to nothing: fixed ones stay out of every working set.
+        self.qp.hold_fixed_uncoupled_columns(true);
         self.obj_shift = self.elim.reduced.c0 + self.reg_const - self.qp.problem().c0;
         self.resize_qp_buffers(nq);
         self.have_root_warm = false;

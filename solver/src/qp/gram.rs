@@ -166,6 +166,35 @@ impl Gram {
         }
     }
 
+    /// G += σ v vᵀ (v has length k and is overwritten), by the same recurrence as
+    /// `remove` (method C1). For σ < 0 the result may not be definite: false when a
+    /// pivot falls to `eps_pivot` of what it was, and the factor is then spoilt
+    /// (the caller refactors from scratch).
+    pub(crate) fn rank_one_update(&mut self, v: &mut [f64], sigma: f64, eps_pivot: f64) -> bool {
+        let k = self.k;
+        let cap = self.cap;
+        let mut alpha = sigma;
+        for j in 0..k {
+            let pj = v[j];
+            if pj == 0.0 {
+                continue;
+            }
+            let dj = self.d[j];
+            let dn = dj + alpha * pj * pj;
+            if !(dn > eps_pivot * dj) {
+                return false;
+            }
+            let beta = pj * alpha / dn;
+            alpha = dj * alpha / dn;
+            self.d[j] = dn;
+            for i in j + 1..k {
+                v[i] -= pj * self.l[i * cap + j];
+                self.l[i * cap + j] += beta * v[i];
+            }
+        }
+        true
+    }
+
     /// Remove row and column `p`. The trailing block gets the rank-one update
     /// `L33 D3 L33ᵀ + d_p l32 l32ᵀ` (Gill–Golub–Murray–Saunders, method C1), then the
     /// storage is shifted.
@@ -301,6 +330,28 @@ mod tests {
             rows.remove(p);
             check_solve(&gram, &gram_of(&rows));
         }
+    }
+
+    /// A column cut out of the metric (an uncoupled column frozen) takes its
+    /// share out of G: the rows without that column, factored afresh. Giving it
+    /// back restores G; cutting the only column of a row leaves it dependent.
+    #[test]
+    fn rank_one_updates_follow_a_column_in_and_out() {
+        let rows = vec![vec![1.0, 2.0, 0.0, 1.0], vec![0.0, 1.0, 3.0, 0.5], vec![2.0, 0.0, 1.0, 1.0]];
+        let cut: Vec<Vec<f64>> = rows.iter().map(|r| vec![r[0], r[1], r[2], 0.0]).collect();
+        let mut gram = Gram::new(4);
+        add_all(&mut gram, &rows);
+        let mut v: Vec<f64> = rows.iter().map(|r| r[3]).collect();
+        assert!(gram.rank_one_update(&mut v, -1.0, 1e-12));
+        check_solve(&gram, &gram_of(&cut));
+        let mut v: Vec<f64> = rows.iter().map(|r| r[3]).collect();
+        assert!(gram.rank_one_update(&mut v, 1.0, 1e-12));
+        check_solve(&gram, &gram_of(&rows));
+        let only = vec![vec![0.0, 0.0, 0.0, 2.0], vec![1.0, 0.0, 0.0, 1.0]];
+        let mut gram = Gram::new(4);
+        add_all(&mut gram, &only);
+        let mut v = vec![2.0, 1.0];
+        assert!(!gram.rank_one_update(&mut v, -1.0, 1e-12));
     }
 
     #[test]

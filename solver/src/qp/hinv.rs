@@ -230,6 +230,25 @@ impl HessianInverse {
         max
     }
 
+    /// Freeze or thaw column j in the inverse as it stands, when P̄ couples it to
+    /// no other column: H⁻¹ on the rest does not change, so only its own entry
+    /// does (zero when frozen, as `invert` makes it; `1/h_jj` when thawed).
+    /// False (nothing done) for a coupled column.
+    pub(crate) fn set_uncoupled_frozen(&mut self, j: usize, frozen: bool, h_jj: f64) -> bool {
+        if self.pos[j] != NONE {
+            return false;
+        }
+        self.frozen[j] = frozen;
+        self.diag[j] = if frozen { 0.0 } else { 1.0 / h_jj };
+        true
+    }
+
+    /// Whether P̄ couples column j to no other.
+    #[inline]
+    pub(crate) fn is_uncoupled(&self, j: usize) -> bool {
+        self.pos[j] == NONE
+    }
+
     /// H⁻¹_jj when P̄ couples column j to no other (H⁻¹e_j is then that times e_j).
     #[inline]
     pub(crate) fn uncoupled_inverse(&self, j: usize) -> Option<f64> {

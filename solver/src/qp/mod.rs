@@ -44,7 +44,10 @@
 //!   constants ([`QpSolver::freeze_fixed_columns`]): `H⁻¹` is then the inverse on
 //!   the free columns, and the working set, which would otherwise pin every fixed
 //!   bound, is smaller by as many members. On the planner's Example 1 loop the
-//!   binaries presolve fixes took a third of the root working set.
+//!   binaries presolve fixes took a third of the root working set. Columns that
+//!   `P` couples to no other can also be held as their bounds come and go
+//!   ([`QpSolver::hold_fixed_uncoupled_columns`]): each change is then a
+//!   rank-one update of the Gram factor instead of a refactorisation.
 //!
 //! # When the iterations end without a verdict
 //!
@@ -160,6 +163,15 @@ pub struct QpSolver {
     frozen_cols: Vec<usize>,
     /// The frozen set changed since H was factorised: the next solve refactorises.
     refactor_due: bool,
+    /// A fast freeze or thaw could not update the Gram factor: H⁻¹ is up to
+    /// date, the next solve rebuilds the working set's factor.
+    regram_due: bool,
+    /// Hold every fixed column that P̄ couples to no other as a constant, as its
+    /// bounds change ([`QpSolver::hold_fixed_uncoupled_columns`]).
+    hold_uncoupled: bool,
+    /// H's largest diagonal at the last factorisation: a thawed column's own
+    /// diagonal must pass the same definiteness test as the others did.
+    h_maxdiag: f64,
     /// Factor on `eps_prox` for this solve: raised when the proximal rounds settle
     /// on a point that violates a row set aside (see `run`), reset after the solve.
     prox_boost: f64,
@@ -180,6 +192,10 @@ pub struct WarmState {
     xk: Vec<f64>,
     have_x: bool,
     gen: u64,
+    /// The frozen columns the Gram factor belongs to: a restore brings it to the
+    /// frozen set of the moment (within one `gen` only held uncoupled columns
+    /// change).
+    frozen: Vec<bool>,
 }
 
 impl WarmState {
@@ -194,6 +210,7 @@ impl WarmState {
             xk: vec![0.0; n],
             have_x: false,
             gen: u64::MAX,
+            frozen: vec![false; n],
         }
     }
 }
@@ -413,6 +430,9 @@ impl QpSolver {
             frozen: vec![false; n],
             frozen_cols: Vec::with_capacity(n),
             refactor_due: false,
+            regram_due: false,
+            hold_uncoupled: false,
+            h_maxdiag: 0.0,
             prox_boost: 1.0,
             ws: Workspace::new(n, m),
             sol: Solution {
@@ -524,6 +544,7 @@ impl QpSolver {
 
     fn factorize_free(&mut self) -> Result<(), Error> {
         let maxdiag = self.hinv.load(&self.p, 0.0);
+        self.h_maxdiag = maxdiag;
         // Positive definite enough to skip the proximal loop? Judge by the smallest
         // Cholesky pivot relative to the largest diagonal.
         let definite = !self.force_prox && matches!(self.hinv.factor(), Ok(piv) if piv.value > 1e-9 * maxdiag.max(1.0));
@@ -698,19 +719,111 @@ impl QpSolver {
         }
     }
 
+    /// From now on, hold every fixed column that `P̄` couples to no other (each
+    /// one's block of `H` is its diagonal) as a constant, as
+    /// [`QpSolver::freeze_fixed_columns`] does, but at once whenever bounds
+    /// change and without a refactorisation: H⁻¹ on the other columns stays as
+    /// it is, and the working set's Gram factor takes each column's share by a
+    /// rank-one update. For callers that fix and free such columns all the time:
+    /// branch and bound, whose binaries are uncoupled. Ignored while `P` needs
+    /// the proximal rounds.
+    pub fn hold_fixed_uncoupled_columns(&mut self, hold: bool) {
+        self.hold_uncoupled = hold;
+        if hold && self.freeze_fixed_uncoupled() {
+            self.finish_frozen_change();
+        }
+    }
+
+    /// Freeze the fixed uncoupled columns that are not yet frozen (fast path);
+    /// whether any froze.
+    fn freeze_fixed_uncoupled(&mut self) -> bool {
+        let mut any = false;
+        for j in 0..self.n {
+            if !self.frozen[j] && self.column_fixed(j) {
+                any |= self.switch_uncoupled(j, true);
+            }
+        }
+        any
+    }
+
+    /// Freeze or thaw uncoupled column j without refactorising; false when that
+    /// is not possible (coupled, the proximal rounds in use, a refactorisation
+    /// due, or a diagonal that would not pass the definiteness test).
+    fn switch_uncoupled(&mut self, j: usize, freeze: bool) -> bool {
+        if self.eps > 0.0 || self.refactor_due || !self.hinv.is_uncoupled(j) {
+            return false;
+        }
+        let h_jj = self.p.coeff(j, j);
+        if !(h_jj > 1e-9 * self.h_maxdiag.max(1.0)) {
+            return false;
+        }
+        self.hinv.set_uncoupled_frozen(j, freeze, h_jj);
+        self.frozen[j] = freeze;
+        self.working_set_follows(j, freeze, h_jj);
+        true
+    }
+
+    /// The working set after uncoupled column j (diagonal `h_jj` of H) froze or
+    /// thawed: a frozen column's bound leaves it, and G = C_W H⁻¹ C_Wᵀ loses (or
+    /// regains) a_j a_jᵀ / h_jj, a_j the members' entries in column j. When the
+    /// factor does not take that, the next solve rebuilds it.
+    fn working_set_follows(&mut self, j: usize, frozen: bool, h_jj: f64) {
+        if frozen {
+            let t = self.ws.pos[self.m + j];
+            if t != NONE {
+                self.ws.remove_at(t);
+            }
+        }
+        let sigma = if frozen { -1.0 / h_jj } else { 1.0 / h_jj };
+        if self.regram_due {
+            return;
+        }
+        let m = self.m;
+        let k = self.ws.w.len();
+        let mut any = false;
+        for t in 0..k {
+            let i = self.ws.w[t];
+            let v = if i < m { self.a.coeff(i, j) } else { 0.0 };
+            self.ws.mu_star[t] = v;
+            any |= v != 0.0;
+        }
+        if any && !self.ws.gram.rank_one_update(&mut self.ws.mu_star[..k], sigma, self.settings.eps_pivot) {
+            self.regram_due = true;
+        }
+    }
+
+    /// After columns froze or thawed: the list, and the factor's rank.
+    fn finish_frozen_change(&mut self) {
+        self.frozen_cols.clear();
+        self.frozen_cols.extend((0..self.n).filter(|&j| self.frozen[j]));
+        let rank = self.n - self.frozen_cols.len();
+        self.ws.gram.set_rank(rank);
+        if self.ws.w.len() > rank {
+            self.regram_due = true;
+        }
+    }
+
     /// After a change of column bounds: frozen columns that are no longer fixed
-    /// thaw (refactorised at the next solve).
-    fn thaw_unfixed(&mut self) {
-        let mut t = 0;
-        while t < self.frozen_cols.len() {
+    /// thaw (uncoupled ones at once, the others at the next solve, which
+    /// refactorises), and held uncoupled columns that became fixed freeze.
+    fn sync_frozen(&mut self) {
+        let mut changed = false;
+        for t in 0..self.frozen_cols.len() {
             let j = self.frozen_cols[t];
             if self.column_fixed(j) {
-                t += 1;
-            } else {
+                continue;
+            }
+            changed = true;
+            if !self.switch_uncoupled(j, false) {
                 self.frozen[j] = false;
-                self.frozen_cols.remove(t);
                 self.refactor_due = true;
             }
+        }
+        if self.hold_uncoupled {
+            changed |= self.freeze_fixed_uncoupled();
+        }
+        if changed {
+            self.finish_frozen_change();
         }
     }
 
@@ -739,7 +852,9 @@ impl QpSolver {
         out.mu.extend_from_slice(&self.ws.mu);
         out.xk.copy_from_slice(&self.ws.xk);
         out.have_x = self.ws.have_x;
-        out.gen = self.factor_gen;
+        // A factor that the next solve rebuilds anyway is not worth keeping.
+        out.gen = if self.refactor_due || self.regram_due { u64::MAX } else { self.factor_gen };
+        out.frozen.copy_from_slice(&self.frozen);
     }
 
     /// Put back a state saved from this solver. The data (P, A) must not have changed
@@ -756,6 +871,8 @@ impl QpSolver {
             }
             self.ws.xk.copy_from_slice(&st.xk);
             self.ws.have_x = st.have_x;
+            // A factor built just now, for the current H⁻¹.
+            self.regram_due = false;
             self.retype_working_set();
             return;
         }
@@ -770,7 +887,24 @@ impl QpSolver {
         self.ws.bhat.resize(st.w.len(), 0.0);
         self.ws.xk.copy_from_slice(&st.xk);
         self.ws.have_x = st.have_x;
+        // Same factorisation: the frozen sets differ in uncoupled columns only
+        // (or a refactorisation is due, which rebuilds the factor anyway), each a
+        // rank-one change of the factor.
+        self.regram_due = false;
+        if !self.refactor_due {
+            for j in 0..self.n {
+                if st.frozen[j] != self.frozen[j] {
+                    self.restored_column_share(j);
+                }
+            }
+        }
         self.retype_working_set();
+    }
+
+    /// Bring a restored factor to column j's frozen state of the moment.
+    fn restored_column_share(&mut self, j: usize) {
+        let h_jj = self.p.coeff(j, j);
+        self.working_set_follows(j, self.frozen[j], h_jj);
     }
 
     /// Forget the working set and the primal guess: the next solve starts cold.
@@ -896,8 +1030,8 @@ impl QpSolver {
         }
         if lb.is_some() || ub.is_some() {
             self.scale_column_bounds();
-            if !self.frozen_cols.is_empty() {
-                self.thaw_unfixed();
+            if !self.frozen_cols.is_empty() || self.hold_uncoupled {
+                self.sync_frozen();
             }
         }
         self.retype_working_set();
@@ -1009,6 +1143,7 @@ impl QpSolver {
 
     /// Refactor the working set's Gram matrix from scratch (after a data change).
     fn rebuild_gram(&mut self) {
+        self.regram_due = false;
         self.factor_gen += 1;
         let ws = &mut self.ws;
         // Rows act on the free columns only: no more of them can be independent.
@@ -1071,8 +1206,12 @@ impl QpSolver {
         if n == 0 {
             return (self.check_empty(), 0);
         }
-        if self.refactor_due && self.refactorize().is_err() {
-            return (Status::NumericalError, 0);
+        if self.refactor_due {
+            if self.refactorize().is_err() {
+                return (Status::NumericalError, 0);
+            }
+        } else if self.regram_due {
+            self.rebuild_gram();
         }
         let prox = self.eps > 0.0;
         let rounds = if prox { self.settings.max_prox_iter } else { 1 };
