@@ -595,8 +595,11 @@ impl MiqpSolver {
                 }
                 self.sol.nodes += 1;
             }
+            // The root propagates too once strong branching has fixed something
+            // there (Example 1's closed loop: −4.4 % instructions).
+            let propagate = cur.depth > 0 || resolving;
             resolving = false;
-            if cur.depth > 0 && self.settings.node_propagation && !self.propagate_node() {
+            if propagate && self.settings.node_propagation && !self.propagate_node() {
                 current = None;
                 continue;
             }

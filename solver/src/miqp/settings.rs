@@ -48,8 +48,9 @@ pub struct MiqpSettings {
     /// (`x = T y + t`, see the `reduce` module): the QP then works on fewer columns
     /// and its working sets hold no equalities. Default `true`.
     pub eliminate_equalities: bool,
-    /// Bound propagation at every node after branching: proves nodes infeasible
-    /// without a QP and fixes the binaries the branching implies. Default `true`.
+    /// Bound propagation at every node after branching, and at the root after
+    /// strong branching's fixings: proves nodes infeasible without a QP and fixes
+    /// the binaries the branching implies. Default `true`.
     pub node_propagation: bool,
     /// Reduced-cost fixing at every node with an incumbent: integers at a bound
     /// whose dual proves that moving them cannot beat the incumbent are fixed for
