@@ -262,8 +262,6 @@ struct Workspace {
     /// The dual objective at μ = 0 for the current f (scaled units), while a cutoff
     /// is set.
     dual_at_zero: f64,
-    /// The unconstrained minimiser that `dual_at_zero` is evaluated at.
-    tmp_x: Vec<f64>,
     /// The working set while `rebuild_gram` re-adds it.
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
@@ -334,7 +332,6 @@ impl Workspace {
             rounds: 0,
             cutoff_objective: f64::NAN,
             dual_at_zero: f64::NAN,
-            tmp_x: vec![0.0; n],
             w_prev: Vec::with_capacity(cap),
             side_prev: Vec::with_capacity(cap),
             mu_prev: Vec::with_capacity(cap),
@@ -1237,11 +1234,7 @@ impl QpSolver {
                 self.ws.w0[j] = -self.lo[self.m + j];
             }
             if self.eps == 0.0 && self.cutoff_scaled.is_finite() {
-                // The dual objective at μ = 0: f at the unconstrained minimiser −w0.
-                for j in 0..n {
-                    self.ws.tmp_x[j] = -self.ws.w0[j];
-                }
-                self.ws.dual_at_zero = objective_at(&self.p, &self.q, &self.ws.tmp_x, &mut self.ws.tmp_n);
+                self.ws.dual_at_zero = self.unconstrained_objective();
             }
             for t in 0..self.ws.w.len() {
                 let i = self.ws.w[t];
@@ -1611,6 +1604,32 @@ impl QpSolver {
     }
 
     /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
+    /// The dual objective at μ = 0 (P definite): f at the unconstrained
+    /// minimiser x = −w0, the frozen columns at their values. On the free
+    /// columns P x = −f there, so f(x) = ½ x_fᵀ f_f plus the frozen columns' own
+    /// terms, without a product with P (which cost 1.9 % of the instructions of
+    /// Example 1's closed loop, once per node QP).
+    fn unconstrained_objective(&self) -> f64 {
+        let m = self.m;
+        let mut v = 0.0;
+        for j in 0..self.n {
+            if !self.frozen[j] {
+                v -= 0.5 * self.ws.w0[j] * self.ws.f[j];
+            }
+        }
+        for &j in &self.frozen_cols {
+            let xj = self.lo[m + j];
+            let mut pz = 0.0;
+            for (i, pji) in self.p.row(j) {
+                if self.frozen[i] {
+                    pz += pji * self.lo[m + i];
+                }
+            }
+            v += xj * (0.5 * pz + self.q[j]);
+        }
+        v
+    }
+
     fn scaled_objective(&mut self) -> f64 {
         objective_at(&self.p, &self.q, &self.ws.x, &mut self.ws.tmp_n)
     }
@@ -2209,6 +2228,24 @@ mod tests {
         assert!(!farkas_certificate(&two_columns(3.0, 0.0), &[-1.0], &[0.0, 1.0], &mut work));
         // ... and nothing proves a feasible problem infeasible.
         assert!(!farkas_certificate(&two_columns(1.5, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
+    }
+
+    /// The dual objective at μ = 0 without the product with P equals f at the
+    /// unconstrained minimiser, with a coupled (x1) and an uncoupled (x2) column
+    /// frozen.
+    #[test]
+    fn the_unconstrained_objective_needs_no_product_with_p() {
+        let p = csc_from_triplets(3, 3, &[(0, 0, 2.0), (0, 1, 0.5), (1, 0, 0.5), (1, 1, 1.0), (2, 2, 3.0)]).unwrap();
+        let a = csc_from_triplets(1, 3, &[(0, 0, 1.0), (0, 1, 1.0), (0, 2, 1.0)]).unwrap();
+        let prob = QpProblem::new(p, vec![1.0, -2.0, 0.5], 0.0, a, vec![-10.0], vec![10.0], vec![-5.0, 0.7, -0.4], vec![5.0, 0.7, -0.4]).unwrap();
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        s.freeze_fixed_columns();
+        assert_eq!(s.solve().status, Status::Optimal);
+        assert_eq!(s.frozen_cols, [1, 2]);
+        let x: Vec<f64> = (0..3).map(|j| -s.ws.w0[j]).collect();
+        let mut work = vec![0.0; 3];
+        let direct = objective_at(&s.p, &s.q, &x, &mut work);
+        assert!((s.unconstrained_objective() - direct).abs() <= 1e-12 * (1.0 + direct.abs()), "{} vs {direct}", s.unconstrained_objective());
     }
 
     /// `a·x0 ≥ 1` with x0 ≥ 0 unbounded above and a second row `x1 ≤ 1` (x1 free)
