@@ -78,7 +78,8 @@ impl MiqpSolver {
 
     /// Fix the integers to the rounded values of `tmp_n` (original columns) and solve
     /// for the continuous part from the current node's bounds; offer the result. The
-    /// node's bounds and warm state are restored after.
+    /// node's bounds and warm state are restored after, except that a caller's
+    /// start that gave the incumbent leaves its working set to the root.
     fn fixed_integer_qp(&mut self, clock: &dyn Clock, t0: f64, source: Source) -> bool {
         self.fix_lb.copy_from_slice(&self.node_lb);
         self.fix_ub.copy_from_slice(&self.node_ub);
@@ -96,6 +97,12 @@ impl MiqpSolver {
             if let NodeQp::Solved(_) = self.solve_relaxation(clock) {
                 found = self.offer_incumbent_from_qp(clock, t0, source);
             }
+        }
+        if found && source == Source::Start {
+            // The root goes on from this working set (see `run`): the node's
+            // bounds only.
+            let _ = self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub));
+            return true;
         }
         self.restore_node();
         found

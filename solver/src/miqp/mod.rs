@@ -34,7 +34,8 @@
 //!    average) and 12 of 29 on the experiment's; held, the loops took 8.5 % and
 //!    4.4 % fewer instructions.
 //! 3. **Incumbents** from the caller's starting point ([`MiqpSolver::set_start`]:
-//!    its integers fixed, its continuous part re-optimised), from rounding the root
+//!    its integers fixed, its continuous part re-optimised; the root relaxation
+//!    then starts from that QP's working set), from rounding the root
 //!    relaxation, from a dive at the root when neither gave one (one integer fixed
 //!    at a time, those that round up first, the QP re-solved hot, until integral;
 //!    see [`MiqpSettings::dive_order`]), from
@@ -560,7 +561,11 @@ impl MiqpSolver {
         // Root: the reduced problem's bounds (already loaded in the QP).
         self.node_lb.copy_from_slice(&self.elim.reduced.lb);
         self.node_ub.copy_from_slice(&self.elim.reduced.ub);
-        if self.have_root_warm {
+        // A used start leaves its QP's working set in place: the root starts
+        // from the incumbent's active rows, nearer its optimum than the last
+        // solve's root (closed loops: Example 1 −4.4 %, experiment −6.1 %
+        // instructions).
+        if self.have_root_warm && self.sol.start != StartOutcome::Used {
             self.qp.restore_warm_state(&self.warm_root);
         }
         self.pool.clear();
