@@ -126,6 +126,9 @@ impl MiqpSolver {
         };
         let red = &self.elim.reduced;
         if changed.a && red.a.val() != self.qp.problem().a.val() {
+            // The rescale below drops the working set: no point in refactoring
+            // its Gram matrix for the new A first.
+            self.qp.reset_warm_start();
             self.qp.update_a_values(red.a.val())?;
             // The saved root Gram factor belongs to the old A.
             self.have_root_warm = false;
