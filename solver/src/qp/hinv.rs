@@ -230,17 +230,14 @@ impl HessianInverse {
         max
     }
 
-    /// Freeze or thaw column j in the inverse as it stands, when P̄ couples it to
-    /// no other column: H⁻¹ on the rest does not change, so only its own entry
-    /// does (zero when frozen, as `invert` makes it; `1/h_jj` when thawed).
-    /// False (nothing done) for a coupled column.
-    pub(crate) fn set_uncoupled_frozen(&mut self, j: usize, frozen: bool, h_jj: f64) -> bool {
-        if self.pos[j] != NONE {
-            return false;
-        }
+    /// Freeze or thaw column j in the inverse as it stands; P̄ must couple it to
+    /// no other column ([`HessianInverse::is_uncoupled`]). H⁻¹ on the rest does
+    /// not change, so only its own entry does: zero when frozen, as `invert`
+    /// makes it, and `1/h_jj` when thawed.
+    pub(crate) fn set_uncoupled_frozen(&mut self, j: usize, frozen: bool, h_jj: f64) {
+        debug_assert!(self.pos[j] == NONE, "column {j} is coupled");
         self.frozen[j] = frozen;
         self.diag[j] = if frozen { 0.0 } else { 1.0 / h_jj };
-        true
     }
 
     /// Whether P̄ couples column j to no other.
