@@ -383,6 +383,13 @@ fn diagonal_part(p: &solver::QpProblem) -> solver::QpProblem {
     out
 }
 
+/// The problems of the frozen-column properties: planted feasible (P definite)
+/// or infeasible, with P cut to its diagonal when `diagonal`.
+fn frozen_columns_draw(seed: u64, n: usize, m: usize, diagonal: bool, infeasible: bool) -> solver::QpProblem {
+    let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
+    if diagonal { diagonal_part(&prob) } else { prob }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
@@ -395,8 +402,7 @@ proptest! {
     fn frozen_columns_match_a_cold_solve(
         seed in any::<u64>(), n in 1usize..20, m in 0usize..20, diagonal in any::<bool>(), infeasible in any::<bool>(),
     ) {
-        let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
-        let prob = if diagonal { diagonal_part(&prob) } else { prob };
+        let prob = frozen_columns_draw(seed, n, m, diagonal, infeasible);
         let m = prob.m();
         let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
         let x0 = s.solve().x.clone();
@@ -427,24 +433,19 @@ proptest! {
             }
         }
     }
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// Held columns (`hold_fixed_uncoupled_columns`) freeze and thaw with the
     /// bounds, and a warm state saved under one frozen set restores under another;
     /// none of it changes what the solver finds. Each stage matches a cold solve:
     /// some columns fixed; then some of them freed and others fixed; then the
     /// first stage's warm state restored on the second stage's bounds; then all
-    /// freed. Held columns leave the working set; with a full P (diagonal false,
-    /// coupled columns) the coupled ones stay pinned instead.
+    /// freed. With P diagonal, where every column is uncoupled, the fixed ones
+    /// leave the working set; with a full P the coupled ones are pinned instead.
     #[test]
     fn held_uncoupled_columns_match_a_cold_solve(
         seed in any::<u64>(), n in 1usize..20, m in 0usize..20, diagonal in any::<bool>(), infeasible in any::<bool>(),
     ) {
-        let prob = if infeasible { planted::infeasible(seed, n, m.max(1)) } else { planted::feasible(seed, n, m, n).problem };
-        let prob = if diagonal { diagonal_part(&prob) } else { prob };
+        let prob = frozen_columns_draw(seed, n, m, diagonal, infeasible);
         let m = prob.m();
         let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
         s.hold_fixed_uncoupled_columns(true);
