@@ -563,8 +563,9 @@ impl MiqpSolver {
         self.node_ub.copy_from_slice(&self.elim.reduced.ub);
         // A used start leaves its QP's working set in place: the root starts
         // from the incumbent's active rows, nearer its optimum than the last
-        // solve's root (closed loops: Example 1 −4.4 %, experiment −6.1 %
-        // instructions).
+        // solve's root or, once A changed (presolve rewrites the planner's big-M
+        // values every sample), an empty working set. Closed loops: Example 1
+        // −4.4 %, experiment −6.1 % instructions.
         if self.have_root_warm && self.sol.start != StartOutcome::Used {
             self.qp.restore_warm_state(&self.warm_root);
         }
