@@ -124,21 +124,21 @@ impl MiqpSolver {
             Some(c) => c,
             None => return self.rebuild_relaxation(),
         };
-        let red = &self.elim.reduced;
-        if changed.a && red.a.val() != self.qp.problem().a.val() {
-            // The rescale below drops the working set: no point in refactoring
-            // its Gram matrix for the new A first.
+        let a_changed = changed.a && self.elim.reduced.a.val() != self.qp.problem().a.val();
+        let p_changed = self.regularise() || changed.p;
+        if a_changed || p_changed {
+            // Each update refactors the working set's Gram matrix, and the
+            // rescale below drops the working set anyway: drop it first.
             self.qp.reset_warm_start();
-            self.qp.update_a_values(red.a.val())?;
-            // The saved root Gram factor belongs to the old A.
+            // The saved root Gram factor belongs to the old data.
             self.have_root_warm = false;
             self.rescale_due = true;
         }
-        let p_changed = self.regularise();
-        if p_changed || changed.p {
+        if a_changed {
+            self.qp.update_a_values(self.elim.reduced.a.val())?;
+        }
+        if p_changed {
             self.qp.update_p_values(&self.rel_p)?;
-            self.have_root_warm = false;
-            self.rescale_due = true;
         }
         let red = &self.elim.reduced;
         self.qp.update_q(&self.rel_q)?;
