@@ -231,19 +231,13 @@ impl HessianInverse {
     }
 
     /// Freeze or thaw column j in the inverse as it stands; P̄ must couple it to
-    /// no other column ([`HessianInverse::is_uncoupled`]). H⁻¹ on the rest does
+    /// no other column ([`HessianInverse::uncoupled_inverse`] is `Some`). H⁻¹ on the rest does
     /// not change, so only its own entry does: zero when frozen, as `invert`
     /// makes it, and `1/h_jj` when thawed.
     pub(crate) fn set_uncoupled_frozen(&mut self, j: usize, frozen: bool, h_jj: f64) {
         debug_assert!(self.pos[j] == NONE, "column {j} is coupled");
         self.frozen[j] = frozen;
         self.diag[j] = if frozen { 0.0 } else { 1.0 / h_jj };
-    }
-
-    /// Whether P̄ couples column j to no other.
-    #[inline]
-    pub(crate) fn is_uncoupled(&self, j: usize) -> bool {
-        self.pos[j] == NONE
     }
 
     /// H⁻¹_jj when P̄ couples column j to no other (H⁻¹e_j is then that times e_j).

@@ -747,7 +747,7 @@ impl QpSolver {
     /// is not possible (coupled, the proximal rounds in use, a refactorisation
     /// due, or a diagonal that would not pass the definiteness test).
     fn switch_uncoupled(&mut self, j: usize, freeze: bool) -> bool {
-        if self.eps > 0.0 || self.refactor_due || !self.hinv.is_uncoupled(j) {
+        if self.eps > 0.0 || self.refactor_due || self.hinv.uncoupled_inverse(j).is_none() {
             return false;
         }
         let h_jj = self.p.coeff(j, j);
@@ -891,17 +891,11 @@ impl QpSolver {
         if !self.refactor_due {
             for j in 0..self.n {
                 if st.frozen[j] != self.frozen[j] {
-                    self.restored_column_share(j);
+                    self.working_set_follows(j, self.frozen[j], self.p.coeff(j, j));
                 }
             }
         }
         self.retype_working_set();
-    }
-
-    /// Bring a restored factor to column j's frozen state of the moment.
-    fn restored_column_share(&mut self, j: usize) {
-        let h_jj = self.p.coeff(j, j);
-        self.working_set_follows(j, self.frozen[j], h_jj);
     }
 
     /// Forget the working set and the primal guess: the next solve starts cold.
