@@ -76,8 +76,18 @@
 //! one solve warm-starts the next).
 //!
 //! One thread: node QPs of this size take microseconds, and the sequential dives
-//! depend on the incumbent found so far, so splitting the tree over threads would
-//! need synchronised, deterministic incumbent exchange for little gain.
+//! depend on the incumbent found so far. A deterministic two-thread search was
+//! built and measured, and it was slower. A helper solver (given the same data
+//! updates) prepared its own relaxation while this one solved the root; then both
+//! processed up to 8 nodes per round, and the main thread merged the helper's
+//! siblings, incumbent and pseudo-costs at fixed points of its own sequence. Sums
+//! of per-sample solve times, two runs each, one thread against two: Example 1's
+//! closed loop 254–394 against 416–432 ms (296 and 314 nodes), the experiment's
+//! 249–290 against 414–505 ms (5 232 and 6 665 nodes); the cold exports 639
+//! against 805 ms and 644–795 against 799–808 ms (21 % more nodes). Starting the
+//! thread and the helper's own presolve and load cost about as much as an easy
+//! sample's whole search, and rounds of one node spent more time meeting than
+//! working.
 
 // As in `qp`: dense loops read best with explicit indices, and `!(a > b)` is
 // deliberate where it must also hold for NaN.
