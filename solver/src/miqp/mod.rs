@@ -133,6 +133,18 @@ const PROBING_PASSES: usize = 4;
 /// propagation the probes are worthless (Example 1's loop: 1 468 nodes instead of
 /// 248); the binaries' probes need their passes (with the seed rows only: 405).
 const COVER_PROBE_REACH: Reach = Reach::SeedRows;
+/// A pseudo-cost carried from one observation is trusted by the next solve unless
+/// its root gap, (incumbent − root bound) / |incumbent|, is above this (or it has
+/// no incumbent at the root): a large gap says the problem changed (a new
+/// observation, another region), and the old gains mislead there. Callgrind
+/// instructions against forgetting them always (counts halved rounding down),
+/// same plans and objectives: Example 1's closed loop −31.1 % (296 → 453 nodes),
+/// the experiment's +4.1 % (5 232 → 6 660), the six simulated climbs
+/// (`simulate --budget 1e9`) −5.7 % in all (low-step −2.3 %, high-step +10.8 %,
+/// experiment −7.9 %, far-step −0.6 %, slippery −10.0 %, staircase −7.1 %). The
+/// same three at 0.2: −26.7 %, +6.9 %, −4.8 %; at 0.4: −30.8 %, +10.1 %, −2.9 %.
+/// Trusted always, the staircase took 2.5 times as long.
+const ROOT_GAP_TRUSTING_ONCE_SEEN: f64 = 0.3;
 /// With estimate selection, every this many picks one goes by best bound (see
 /// [`MiqpSettings::estimate_search`] for what 3 to 20 measured).
 const BEST_BOUND_EVERY: u64 = 10;
@@ -254,6 +266,9 @@ pub struct MiqpSolver {
     /// Keep the pseudo-costs for the next solve, moved by this many integers
     /// ([`MiqpSolver::carry_pseudocosts`]); None: start afresh.
     pc_carry: Option<usize>,
+    /// The carried pseudo-costs that rest on a single observation (see
+    /// [`ROOT_GAP_TRUSTING_ONCE_SEEN`]).
+    pc_once: Vec<bool>,
     cand: Vec<usize>,
     start: Vec<f64>,
     has_start: bool,
@@ -334,6 +349,7 @@ impl MiqpSolver {
             pc_sum: vec![0.0; 2 * ni],
             pc_cnt: vec![0; 2 * ni],
             pc_carry: None,
+            pc_once: vec![false; 2 * ni],
             cand: Vec::with_capacity(ni),
             start: vec![0.0; n],
             has_start: false,
@@ -480,10 +496,11 @@ impl MiqpSolver {
     /// last `shift` start afresh. For a receding horizon whose integers are laid out
     /// stage by stage, `shift` is the integers per stage times the stages the plan
     /// moved: the next problem's stage τ is this one's τ + 1, and its branching
-    /// gains are close. Each carry halves the observation counts (keeping the
-    /// means), so what older problems measured fades and a variable seen only once
-    /// is probed again by strong branching. Used by the next solve only; without
-    /// it pseudo-costs reset.
+    /// gains are close. Each carry halves the observation counts, rounding up
+    /// (keeping the means), so what older problems measured fades. A gain seen only
+    /// once is kept as once seen, and forgotten at the root when the root gap is
+    /// large (then strong branching probes the variable again). Used by the next
+    /// solve only; without it pseudo-costs reset.
     pub fn carry_pseudocosts(&mut self, shift: usize) {
         self.pc_carry = Some(shift);
     }
@@ -528,16 +545,34 @@ impl MiqpSolver {
         let shift = self.pc_carry.take().map_or(self.pc_sum.len(), |s| s.saturating_mul(2));
         let len = self.pc_sum.len();
         for t in 0..len {
-            let (sum, cnt) = match t.checked_add(shift) {
-                Some(s) if s < len && self.pc_cnt[s] >= 2 => {
-                    // Half the weight, the same mean.
-                    let (old, kept) = (self.pc_cnt[s], self.pc_cnt[s] / 2);
-                    (self.pc_sum[s] * f64::from(kept) / f64::from(old), kept)
+            let (sum, cnt, once) = match t.checked_add(shift) {
+                Some(s) if s < len && self.pc_cnt[s] >= 1 => {
+                    // Half the weight (rounded up), the same mean.
+                    let (old, kept) = (self.pc_cnt[s], self.pc_cnt[s].div_ceil(2));
+                    (self.pc_sum[s] * f64::from(kept) / f64::from(old), kept, old == 1)
                 }
-                _ => (0.0, 0),
+                _ => (0.0, 0, false),
             };
+            // Slot t + shift ≥ t is read before it is overwritten.
             self.pc_sum[t] = sum;
             self.pc_cnt[t] = cnt;
+            self.pc_once[t] = once;
+        }
+    }
+
+    /// Forget the carried pseudo-costs that rest on one observation, when the root
+    /// gap is above [`ROOT_GAP_TRUSTING_ONCE_SEEN`] or there is no incumbent. Called
+    /// once, after the root relaxation (before any branching records new gains).
+    fn judge_once_seen_pseudocosts(&mut self, root_bound: f64) {
+        let gap = (self.cutoff - root_bound) / self.cutoff.abs().max(1e-10);
+        if self.sol.has_incumbent && gap <= ROOT_GAP_TRUSTING_ONCE_SEEN {
+            return;
+        }
+        for t in 0..self.pc_once.len() {
+            if self.pc_once[t] {
+                self.pc_sum[t] = 0.0;
+                self.pc_cnt[t] = 0;
+            }
         }
     }
 
@@ -665,6 +700,7 @@ impl MiqpSolver {
             if !root_done {
                 root_done = true;
                 self.sol.stats.root_bound = obj;
+                self.judge_once_seen_pseudocosts(obj);
                 self.qp.save_warm_state(&mut self.warm_root);
                 self.have_root_warm = true;
             }
@@ -775,9 +811,10 @@ mod tests {
         learnt(&mut s);
         s.carry_pseudocosts(1);
         s.reset_result();
-        // Counts halve (rounding down), means stay: 3/3 → 1/1, 4/4 → 2/2, 5/5 → 2/2.
-        assert_eq!(s.pc_cnt, [1, 2, 2, 3, 0, 0]);
-        assert_eq!(s.pc_sum, [1.0, 2.0, 2.0, 3.0, 0.0, 0.0]);
+        // Counts halve (rounding up), means stay: 3/3 → 2/2, 4/4 → 2/2, 5/5 → 3/3.
+        assert_eq!(s.pc_cnt, [2, 2, 3, 3, 0, 0]);
+        assert_eq!(s.pc_sum, [2.0, 2.0, 3.0, 3.0, 0.0, 0.0]);
+        assert_eq!(s.pc_once, [false; 6]);
         // Used once: the next reset starts afresh.
         s.reset_result();
         assert_eq!(s.pc_cnt, [0; 6]);
@@ -785,9 +822,25 @@ mod tests {
         s.pc_sum[1] = 6.0;
         s.carry_pseudocosts(0);
         s.reset_result();
-        // A single observation is forgotten; slot 1 keeps its mean 3.
-        assert_eq!(s.pc_cnt, [0, 1, 1, 2, 2, 3]);
-        assert_eq!(s.pc_sum, [0.0, 3.0, 1.0, 2.0, 2.0, 3.0]);
+        // A single observation is kept, marked once seen; slot 1 keeps its mean 3.
+        assert_eq!(s.pc_cnt, [1, 1, 2, 2, 3, 3]);
+        assert_eq!(s.pc_sum, [1.0, 3.0, 2.0, 2.0, 3.0, 3.0]);
+        assert_eq!(s.pc_once, [true, false, false, false, false, false]);
+        // A small root gap trusts it; a large one, or no incumbent, forgets it.
+        s.sol.has_incumbent = true;
+        s.cutoff = 1.0;
+        s.judge_once_seen_pseudocosts(1.0 - ROOT_GAP_TRUSTING_ONCE_SEEN * 0.9);
+        assert_eq!(s.pc_cnt, [1, 1, 2, 2, 3, 3]);
+        s.judge_once_seen_pseudocosts(1.0 - ROOT_GAP_TRUSTING_ONCE_SEEN * 1.1);
+        assert_eq!(s.pc_cnt, [0, 1, 2, 2, 3, 3]);
+        assert_eq!(s.pc_sum, [0.0, 3.0, 2.0, 2.0, 3.0, 3.0]);
+        learnt(&mut s);
+        s.carry_pseudocosts(0);
+        s.reset_result();
+        // (A cutoff without an incumbent: the gap alone would trust it.)
+        s.cutoff = 1.0;
+        s.judge_once_seen_pseudocosts(1.0 - ROOT_GAP_TRUSTING_ONCE_SEEN * 0.9);
+        assert_eq!(s.pc_cnt, [0, 1, 2, 2, 3, 3]);
         s.carry_pseudocosts(usize::MAX);
         s.reset_result();
         assert_eq!(s.pc_cnt, [0; 6]);
