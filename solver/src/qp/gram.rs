@@ -166,33 +166,13 @@ impl Gram {
         }
     }
 
-    /// G += σ v vᵀ (v has length k and is overwritten), by the same recurrence as
-    /// `remove` (method C1). For σ < 0 the result may not be definite: false when a
-    /// pivot falls to `eps_pivot` of what it was, and the factor is then spoilt
-    /// (the caller refactors from scratch).
+    /// G += σ v vᵀ (v has length k and is overwritten), by the recurrence of
+    /// `remove` ([`c1_update`]). For σ < 0 the result may not be definite: false
+    /// when a pivot falls to `eps_pivot` of what it was, and the factor is then
+    /// spoilt (the caller refactors from scratch).
     pub(crate) fn rank_one_update(&mut self, v: &mut [f64], sigma: f64, eps_pivot: f64) -> bool {
         let k = self.k;
-        let cap = self.cap;
-        let mut alpha = sigma;
-        for j in 0..k {
-            let pj = v[j];
-            if pj == 0.0 {
-                continue;
-            }
-            let dj = self.d[j];
-            let dn = dj + alpha * pj * pj;
-            if !(dn > eps_pivot * dj) {
-                return false;
-            }
-            let beta = pj * alpha / dn;
-            alpha = dj * alpha / dn;
-            self.d[j] = dn;
-            for i in j + 1..k {
-                v[i] -= pj * self.l[i * cap + j];
-                self.l[i * cap + j] += beta * v[i];
-            }
-        }
-        true
+        c1_update(&mut self.l, &mut self.d[..k], self.cap, 0, &mut v[..k], sigma, Some(eps_pivot))
     }
 
     /// Remove row and column `p`. The trailing block gets the rank-one update
@@ -207,21 +187,8 @@ impl Gram {
         for i in 0..t {
             self.tmp[i] = self.l[(p + 1 + i) * cap + p];
         }
-        let mut alpha = self.d[p];
-        for j in 0..t {
-            let jj = p + 1 + j;
-            let pj = self.tmp[j];
-            let dj = self.d[jj];
-            let dn = dj + alpha * pj * pj;
-            let beta = pj * alpha / dn;
-            alpha = dj * alpha / dn;
-            self.d[jj] = dn;
-            for i in j + 1..t {
-                let ii = p + 1 + i;
-                self.tmp[i] -= pj * self.l[ii * cap + jj];
-                self.l[ii * cap + jj] += beta * self.tmp[i];
-            }
-        }
+        let sigma = self.d[p];
+        c1_update(&mut self.l, &mut self.d[..k], cap, p + 1, &mut self.tmp[..t], sigma, None);
         // Shift: drop row p and column p. Row i + 1 moves up to row i, its columns
         // before p in place and those after p one to the left.
         for i in p..k - 1 {
@@ -232,6 +199,39 @@ impl Gram {
         self.d.copy_within(p + 1..k, p);
         self.k = k - 1;
     }
+}
+
+/// L D Lᵀ += σ v vᵀ on the trailing block from row and column `start` (`v` has
+/// one entry per row of the block and is overwritten): Gill–Golub–Murray–Saunders
+/// method C1. `d` holds the pivots of the whole factor, `l` its rows `cap` apart.
+/// With `eps_pivot`, false as soon as a pivot falls to that fraction of what it
+/// was (the factor is then spoilt); zero entries of `v` change nothing and are
+/// skipped.
+#[inline]
+fn c1_update(l: &mut [f64], d: &mut [f64], cap: usize, start: usize, v: &mut [f64], sigma: f64, eps_pivot: Option<f64>) -> bool {
+    let t = v.len();
+    let mut alpha = sigma;
+    for j in 0..t {
+        let pj = v[j];
+        if pj == 0.0 {
+            continue;
+        }
+        let jj = start + j;
+        let dj = d[jj];
+        let dn = dj + alpha * pj * pj;
+        if eps_pivot.is_some_and(|eps| !(dn > eps * dj)) {
+            return false;
+        }
+        let beta = pj * alpha / dn;
+        alpha = dj * alpha / dn;
+        d[jj] = dn;
+        for i in j + 1..t {
+            let ii = start + i;
+            v[i] -= pj * l[ii * cap + jj];
+            l[ii * cap + jj] += beta * v[i];
+        }
+    }
+    true
 }
 
 /// Dot product with eight partial sums: the compiler may not reorder one float
