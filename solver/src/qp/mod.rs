@@ -1597,7 +1597,6 @@ impl QpSolver {
         (worst, rmax)
     }
 
-    /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
     /// The dual objective at μ = 0 (P definite): f at the unconstrained
     /// minimiser x = −w0, the frozen columns at their values. On the free
     /// columns P x = −f there, so f(x) = ½ x_fᵀ f_f plus the frozen columns' own
@@ -1624,6 +1623,7 @@ impl QpSolver {
         v
     }
 
+    /// ½x̄ᵀP̄x̄ + q̄ᵀx̄ at the current iterate (scaled units; c·(f(x) − c0)).
     fn scaled_objective(&mut self) -> f64 {
         objective_at(&self.p, &self.q, &self.ws.x, &mut self.ws.tmp_n)
     }
