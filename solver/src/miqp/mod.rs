@@ -148,6 +148,16 @@ const ROOT_GAP_TRUSTING_ONCE_SEEN: f64 = 0.3;
 /// With estimate selection, every this many picks one goes by best bound (see
 /// [`MiqpSettings::estimate_search`] for what 3 to 20 measured).
 const BEST_BOUND_EVERY: u64 = 10;
+/// How far above the median positive diagonal of P the binary regularisation's
+/// scale may go (see `curvature_scale`). The experiment's slack weighs 2e3 against
+/// a median of 2; capped at 10 × 2, ε drops from 2e-3 to 2e-5. Measured with
+/// callgrind on the six simulated climbs (`simulate --scenario S --budget 1e9`):
+/// 25.2–26.5e9 instructions in all before (three runs whose Ruiz pass count
+/// differed, 9–11, to see how far round-off alone moves them), 21.5e9 at 10, and
+/// every climb below all three; 23.9e9 at 1, 21.8e9 at 3, 21.6e9 at 30, 22.7e9 at
+/// 100. Same landing times, no collisions, no planner failures. Example 1 has no
+/// such column (its largest diagonal is its median) and does not change.
+const CURVATURE_SPREAD: f64 = 10.0;
 
 /// How a node's relaxation ended.
 enum NodeQp {
@@ -229,7 +239,7 @@ pub struct MiqpSolver {
     reg: Vec<f64>,
     /// ε of the term, when it applies (raised during a solve if node QPs fail).
     reg_eps: f64,
-    /// P's largest diagonal (1 if none): ε is relative to it.
+    /// P's curvature scale (see `curvature_scale`): ε is relative to it.
     reg_scale: f64,
     /// Σ ε·lb·ub of the terms.
     reg_const: f64,
@@ -768,16 +778,25 @@ impl MiqpSolver {
     }
 }
 
-/// P's largest diagonal entry (1 if there is none): the scale of the binary
-/// regularisation, which keeps the node QPs' conditioning bounded. A penalty
-/// column with a far larger weight than the rest (the planner's slack, 1e3) makes
-/// ε, and what it costs every node bound, large against the objective.
+/// The scale of the binary regularisation, which keeps the node QPs' conditioning
+/// bounded: P's largest diagonal entry, but at most `CURVATURE_SPREAD` times the
+/// median of its positive diagonal entries (1 if there are none). A penalty column
+/// with a far larger weight than the rest (the planner's slack, 1e3 against
+/// 0.1–1) would otherwise set ε, and what it costs every node bound, by itself.
 fn curvature_scale(problem: &QpProblem) -> f64 {
     let (cp, ri, v) = (problem.p.symbolic().col_ptr(), problem.p.symbolic().row_idx(), problem.p.val());
-    let max = (0..problem.n())
+    let mut diag: Vec<f64> = (0..problem.n())
         .flat_map(|j| (cp[j]..cp[j + 1]).filter(move |&q| ri[q] == j))
-        .fold(0.0f64, |a, q| a.max(v[q]));
-    if max > 0.0 { max } else { 1.0 }
+        .map(|q| v[q])
+        .filter(|&d| d > 0.0)
+        .collect();
+    if diag.is_empty() {
+        return 1.0;
+    }
+    let max = diag.iter().fold(0.0f64, |a, &d| a.max(d));
+    let mid = diag.len() / 2;
+    let (_, median, _) = diag.select_nth_unstable_by(mid, f64::total_cmp);
+    max.min(CURVATURE_SPREAD * *median)
 }
 
 fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), Error> {

@@ -114,7 +114,9 @@ pub struct MiqpSettings {
     /// cap that sample's cold solve went from 23–24 to 14–15 ms, same 15 nodes.
     pub strong_max_iter: usize,
     /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
-    /// of width one (binaries), relative to the largest diagonal of P. The
+    /// of width one (binaries), relative to P's largest diagonal entry, or to ten
+    /// times its median positive one where that is smaller (a heavy penalty column
+    /// must not set ε for all). The
     /// term is zero at both integer values and ≤ 0 between them, so the optimum is
     /// unchanged and node bounds stay valid, while a P that is singular in the
     /// binaries becomes definite (no proximal rounds, and the dual bound is

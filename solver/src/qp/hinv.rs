@@ -296,7 +296,10 @@ impl HessianInverse {
     }
 }
 
-/// y = H x for dense row-major square H.
+/// y = H x for dense row-major square H. Out of line: inlined into `apply` (as
+/// an unrelated change once made LLVM do), `apply` took 4.5 % more instructions
+/// (callgrind, Example 1's closed loop).
+#[inline(never)]
 pub(crate) fn dense_matvec(h: &[f64], x: &[f64], y: &mut [f64]) {
     let n = x.len();
     for (yi, row) in y.iter_mut().zip(h.chunks_exact(n.max(1))) {

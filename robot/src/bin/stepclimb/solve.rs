@@ -49,7 +49,7 @@ pub struct SolveArgs {
     /// Branch and bound: switch off the equality elimination.
     #[arg(long)]
     pub no_elimination: bool,
-    /// Branch and bound: weight of the binary regularisation (relative to max diag P).
+    /// Branch and bound: weight of the binary regularisation (relative to max diag P, at most 10 × its median).
     #[arg(long)]
     pub binary_regularization: Option<f64>,
     /// Branch and bound: switch off the rounding heuristic.
