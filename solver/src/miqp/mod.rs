@@ -864,4 +864,21 @@ mod tests {
         s.reset_result();
         assert_eq!(s.pc_cnt, [0; 6]);
     }
+
+    #[test]
+    fn one_heavy_column_does_not_set_the_regularisation_scale() {
+        let problem = |diag: &[f64]| {
+            let n = diag.len();
+            let t: Vec<_> = diag.iter().enumerate().map(|(j, &d)| (j, j, d)).collect();
+            let p = csc_from_triplets(n, n, &t).unwrap();
+            let a = csc_from_triplets(0, n, &[]).unwrap();
+            QpProblem::new(p, vec![0.0; n], 0.0, a, vec![], vec![], vec![0.0; n], vec![1.0; n]).unwrap()
+        };
+        // A slack weighing 1e3 times the rest: 10 × the median, not the largest.
+        assert_eq!(curvature_scale(&problem(&[2.0, 2.0, 0.2, 2000.0, 0.0])), 20.0);
+        // Diagonals within the spread: the largest.
+        assert_eq!(curvature_scale(&problem(&[2.0, 2.0, 0.2, 5.0])), 5.0);
+        // No curvature at all.
+        assert_eq!(curvature_scale(&problem(&[0.0, 0.0])), 1.0);
+    }
 }
