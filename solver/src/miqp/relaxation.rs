@@ -429,8 +429,8 @@ impl MiqpSolver {
         lift.max(0.0)
     }
 
-    /// Load regularisation weight `eps` (relative weights up to 1e-3 of P's largest
-    /// diagonal) into the relaxation; refactorises. After a node QP failed twice a
+    /// Load regularisation weight `eps` (up to 1e-3 of the curvature scale, see
+    /// `curvature_scale`) into the relaxation; refactorises. After a node QP failed twice a
     /// weight 100× larger conditions it better: each node's bound is valid for any
     /// weight, a larger one only weakens it by ε/4 per fractional binary. False when
     /// nothing changed or the refactorisation failed.

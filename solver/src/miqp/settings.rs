@@ -126,7 +126,8 @@ pub struct MiqpSettings {
     /// fractional one up to ε/4; node bounds add that back by duality (up to ε/8
     /// stays lost, for a binary at ¼ or ¾), so ε should be as small as the node QPs'
     /// conditioning allows. Measured with that lift on the planner's closed loops
-    /// (warm, Example 1 and experiment): 1e-7 gave median / worst sample times of
+    /// (warm, Example 1 and experiment, the latter while its scale was still its
+    /// slack's weight): 1e-7 gave median / worst sample times of
     /// 76 / 505 ms and 15.6 / 166 ms, against 70 / 401 ms and 12 / 69 ms at 1e-6;
     /// cold solves were mixed (Example 1 4 % slower, experiment 17 % faster). The
     /// default stays `1e-6`.
