@@ -23,8 +23,9 @@
 //!    adds that back by Lagrangian duality (`regularisation_lift`), so the bound is
 //!    the true relaxation's up to the binaries the rows hold away from ½. ε is
 //!    relative to P's curvature, but one heavy penalty column (the experiment's
-//!    slack) does not set it (`curvature_scale`). With the plain regularised bound, five of the experiment's plans never closed
-//!    (one million nodes); with the lift they take 3–88 nodes.
+//!    slack) does not set it (`curvature_scale`). With the plain regularised
+//!    bound, five of the experiment's plans never closed (one million nodes);
+//!    with the lift they take 3–88 nodes.
 //!    The binaries presolve fixed are held as constants in the relaxation for the
 //!    whole tree ([`QpSolver::freeze_fixed_columns`]), out of every node's working
 //!    set: 14 % of the instructions of Example 1's closed loop, 4 % of the

@@ -113,24 +113,22 @@ pub struct MiqpSettings {
     /// (degenerate, no Farkas certificate) took 1 141 over three attempts. With the
     /// cap that sample's cold solve went from 23–24 to 14–15 ms, same 15 nodes.
     pub strong_max_iter: usize,
-    /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer
-    /// of width one (binaries), relative to P's largest diagonal entry, or to ten
-    /// times its median positive one where that is smaller (a heavy penalty column
-    /// must not set ε for all). The
-    /// term is zero at both integer values and ≤ 0 between them, so the optimum is
-    /// unchanged and node bounds stay valid, while a P that is singular in the
-    /// binaries becomes definite (no proximal rounds, and the dual bound is
-    /// available). `0` switches it off (the node QPs then take the proximal path, and
-    /// a degenerate infeasible leaf can stay undecided: the result then says
-    /// `NumericalError`). The term pulls free binaries to ½ and charges each
-    /// fractional one up to ε/4; node bounds add that back by duality (up to ε/8
-    /// stays lost, for a binary at ¼ or ¾), so ε should be as small as the node QPs'
-    /// conditioning allows. Measured with that lift on the planner's closed loops
-    /// (warm, Example 1 and experiment, the latter while its scale was still its
-    /// slack's weight): 1e-7 gave median / worst sample times of
-    /// 76 / 505 ms and 15.6 / 166 ms, against 70 / 401 ms and 12 / 69 ms at 1e-6;
-    /// cold solves were mixed (Example 1 4 % slower, experiment 17 % faster). The
-    /// default stays `1e-6`.
+    /// Weight ε of the term ε·(x−lb)(x−ub) added to the relaxation for each integer of
+    /// width one (binaries), relative to P's largest diagonal entry, or to ten times
+    /// its median positive one where that is smaller (a heavy penalty column must not
+    /// set ε for all). The term is zero at both integer values and ≤ 0 between them, so
+    /// the optimum is unchanged and node bounds stay valid, while a P that is singular
+    /// in the binaries becomes definite (no proximal rounds, and the dual bound is
+    /// available). `0` switches it off (the node QPs then take the proximal path, and a
+    /// degenerate infeasible leaf can stay undecided: the result then says
+    /// `NumericalError`). The term pulls free binaries to ½ and charges each fractional
+    /// one up to ε/4; node bounds add that back by duality (up to ε/8 stays lost, for a
+    /// binary at ¼ or ¾), so ε should be as small as the node QPs' conditioning allows.
+    /// Measured with that lift on the planner's closed loops (warm, Example 1 and
+    /// experiment, the latter while its scale was still its slack's weight): 1e-7 gave
+    /// median / worst sample times of 76 / 505 ms and 15.6 / 166 ms, against 70 / 401
+    /// ms and 12 / 69 ms at 1e-6; cold solves were mixed (Example 1 4 % slower,
+    /// experiment 17 % faster). The default stays `1e-6`.
     pub binary_regularization: f64,
 }
 
