@@ -431,9 +431,9 @@ impl MiqpSolver {
 
     /// Load regularisation weight `eps` (up to 1e-3 of the curvature scale, see
     /// `curvature_scale`) into the relaxation; refactorises. After a node QP
-    /// failed twice a weight 100× larger conditions it better: each node's bound is valid for any
-    /// weight, a larger one only weakens it by ε/4 per fractional binary. False when
-    /// nothing changed or the refactorisation failed.
+    /// failed twice a weight 100× larger conditions it better: each node's bound
+    /// is valid for any weight, a larger one only weakens it by ε/4 per fractional
+    /// binary. False when nothing changed or the refactorisation failed.
     fn set_regularization(&mut self, eps: f64) -> bool {
         let eps = eps.min(1e-3 * self.reg_scale);
         if eps == self.reg_eps || self.reg_eps == 0.0 {
