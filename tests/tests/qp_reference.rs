@@ -10,17 +10,17 @@ use std::path::{Path, PathBuf};
 use solver::{mps, QpSolver, Settings, Status};
 
 const REL_TOL: f64 = 1e-6;
-/// Per-problem iteration limit (deterministic, unlike a time limit): the problems we
-/// solve need at most ~3 900 (QBORE3D).
+/// Per-problem iteration limit (deterministic, unlike a time limit): the problems
+/// need at most 9 277 (QFORPLAN; next QBORE3D, ~3 900).
 const MAX_ITER: usize = 20_000;
 
 /// (name, reason). Keep reasons concrete; remove an entry as soon as it passes.
 /// Where these stop at the iteration limit moves with round-off (any change to the
 /// order of floating-point operations), so the printed line gives the objective
 /// reached, not the reason.
-const KNOWN_FAILURES: &[(&str, &str)] = &[
-    ("QFORPLAN", "iteration limit near the optimum, never certified (9.6e-7 off at 20 000 iterations, 1.6e-9 at 200 000)"),
-];
+/// Empty since QFORPLAN was solved (it had stopped at the iteration limit near the
+/// optimum: see the unclean rounds in the solver's `run_rounds`).
+const KNOWN_FAILURES: &[(&str, &str)] = &[];
 
 /// Problems whose reference status is not "optimal" for a convex solver: VALUES is
 /// nonconvex (P has negative eigenvalues), and we must refuse it as such.

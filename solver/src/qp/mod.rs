@@ -26,7 +26,8 @@
 //! `qᵀd < 0` and `A d` feasible is reported as dual infeasible (unbounded). Rounds
 //! that settle while a row set aside in a degenerate exchange is still violated mean
 //! `H` is too ill-conditioned to tell that row apart: ε is raised ×100 (up to ×10⁴)
-//! for the rest of the solve.
+//! for the rest of the solve. Any round that ends with such a row still violated
+//! makes the rounds after it add rows by Bland's rule from their start.
 //!
 //! # Factorisations (measured choice)
 //!
@@ -266,7 +267,8 @@ struct Workspace {
     w_prev: Vec<usize>,
     side_prev: Vec<Side2>,
     mu_prev: Vec<f64>,
-    /// Bland's rule from the first iteration (the last retry of a failed solve).
+    /// Bland's rule from the first iteration of each round (the last retry of a
+    /// failed solve, and the rounds after an unclean one).
     bland_from_start: bool,
     /// μ and x before a refinement round that may be undone.
     refine_mu: Vec<f64>,
@@ -1187,7 +1189,16 @@ impl QpSolver {
         &self.sol
     }
 
+    /// One attempt: the proximal rounds (one round when P is definite). Bland's
+    /// rule switched on by an unclean round lasts for this attempt only.
     fn run(&mut self, clock: &dyn Clock, t0: f64) -> (Status, usize) {
+        let bland_from_start = self.ws.bland_from_start;
+        let out = self.run_rounds(clock, t0);
+        self.ws.bland_from_start = bland_from_start;
+        out
+    }
+
+    fn run_rounds(&mut self, clock: &dyn Clock, t0: f64) -> (Status, usize) {
         let n = self.n;
         let mut iters = 0usize;
         self.ws.ax_final = false;
@@ -1301,6 +1312,16 @@ impl QpSolver {
                 }
                 self.ws.xk.copy_from_slice(&self.ws.x);
                 return (Status::Optimal, iters);
+            }
+            if !clean {
+                // The cycling guard in `inner` sat out a row the optimum needs. The
+                // rounds that follow would sit out the same rows again: on QFORPLAN
+                // the same few bounds, violated by 1e12 tolerances and more at the
+                // end of every round, until the iteration limit. Bland's rule from the
+                // start of each round solves it in 9 277 iterations; the other
+                // problems of the two test sets keep their results and iteration
+                // counts.
+                self.ws.bland_from_start = true;
             }
             if round >= 3 && step >= 0.999 * prev_step && self.is_unbounded_direction() {
                 return (Status::DualInfeasible, iters);
