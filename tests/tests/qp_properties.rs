@@ -53,25 +53,56 @@ fn a_degenerate_exchange_in_the_proximal_rounds_is_solved_with_a_larger_eps() {
     }
 }
 
-/// A case a random local run found in stop 12 (the code at the start of that stop
-/// fails it the same way): P ≻ 0 (λ_min ≥ 0.1), the solver's point passes KKT at
-/// 1e-8 on the original data and has the planted objective to 1e-8, but x[9] is
-/// 6.6e-6 away from the planted x* (2.5e-6 relative to 1 + |x|), above
-/// `planted_definite`'s 1e-6. Why is not known yet; a nearly dependent active set
-/// (KKT residuals then do not pin x) is the first suspect, not checked. The test
-/// checks that the answer stays a certified near-optimum and fails once x matches
-/// (so this entry gets removed).
+/// A case a random local run found in stop 12: P ≻ 0 (λ_min ≥ 0.1), the solver's
+/// point passes KKT at 1e-8 and has the planted objective to 1e-8, but x[9] is
+/// 6.6e-6 away from the planted x*, above `planted_definite`'s 1e-6. The planted
+/// x* is a vertex: 15 constraints active on 15 columns, nearly dependent (their
+/// matrix has σ_min = 1.1e-5). The solver leaves one of them, x[13] ≤ ub, out of
+/// its working set, violated by 1.2e-10 (inside the primal tolerance), and
+/// satisfies the other 14 to round-off. Moving that one bound by 1.2e-10 moves the
+/// vertex by up to 5.5e4 times as much, which is all of the difference. The test
+/// checks that explanation: the difference is the vertex's sensitivity times that
+/// violation, to 1e-9.
 #[test]
-fn known_loose_x_on_a_nearly_dependent_active_set() {
-    let pl = planted::feasible(6675447796486346874, 15, 13, 15);
-    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+fn a_nearly_dependent_vertex_pins_x_only_to_the_primal_tolerance() {
+    use faer::linalg::solvers::Solve;
+    let n = 15;
+    let pl = planted::feasible(6675447796486346874, n, 13, n);
+    let p = &pl.problem;
+    let mut s = QpSolver::new(p, Settings::default()).unwrap();
     let sol = s.solve().clone();
     assert_eq!(sol.status, Status::Optimal);
-    assert!(sol.prim_res <= 1e-8 && sol.dual_res <= 1e-8 && sol.comp_res <= 1e-8, "KKT {:e} {:e} {:e}", sol.prim_res, sol.dual_res, sol.comp_res);
+    kkt_ok(&sol, 1e-8).unwrap();
     assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "objective {} vs {}", sol.objective, pl.objective);
-    let worst = (0..15).map(|j| (sol.x[j] - pl.x[j]).abs() / (1.0 + pl.x[j].abs())).fold(0.0f64, f64::max);
-    assert!(worst > 1e-6, "known_loose_x_on_a_nearly_dependent_active_set is solved now: remove this known failure");
-    println!("KNOWN FAILURE planted definite seed 6675447796486346874: x off the planted optimum by {worst:.1e} (relative) with KKT at 1e-8 and the right objective");
+    // The planted vertex: the rows and bounds that x* meets exactly.
+    let a = p.a.to_dense();
+    let mut active: Vec<Vec<f64>> = Vec::new();
+    for i in 0..p.l.len() {
+        let ax: f64 = (0..n).map(|j| a[(i, j)] * pl.x[j]).sum();
+        if ax == p.l[i] || ax == p.u[i] {
+            active.push((0..n).map(|j| a[(i, j)]).collect());
+        }
+    }
+    let bound_row = active.len();
+    for j in 0..n {
+        if pl.x[j] == p.lb[j] || pl.x[j] == p.ub[j] {
+            active.push((0..n).map(|c| if c == j { 1.0 } else { 0.0 }).collect());
+        }
+    }
+    assert_eq!(active.len(), n, "the planted optimum is a vertex");
+    let c = faer::Mat::<f64>::from_fn(n, n, |r, j| active[r][j]);
+    let sigma_min = c.singular_values().unwrap().into_iter().fold(f64::INFINITY, f64::min);
+    assert!(sigma_min < 1e-4, "the vertex is nearly dependent (σ_min = {sigma_min:e})");
+    // The one bound the solver's point violates, and how x* moves with it.
+    let violation = sol.x[13] - p.ub[13];
+    assert!(violation > 0.0 && violation <= 1e-9, "x[13] − ub = {violation:e}");
+    let t = bound_row + (0..13).filter(|&j| pl.x[j] == p.lb[j] || pl.x[j] == p.ub[j]).count();
+    let e = faer::Mat::<f64>::from_fn(n, 1, |r, _| if r == t { 1.0 } else { 0.0 });
+    let sensitivity = c.partial_piv_lu().solve(&e);
+    for j in 0..n {
+        let explained = pl.x[j] + sensitivity[(j, 0)] * violation;
+        assert!((sol.x[j] - explained).abs() <= 1e-9, "x[{j}] = {} vs x* + sensitivity × violation = {explained}", sol.x[j]);
+    }
 }
 
 /// A draw of `warm_start_after_bound_update` (stop 16): the rows shifted by
