@@ -17,14 +17,18 @@ fn matches_cold(warm: &solver::Solution, changed: &solver::QpProblem) -> Result<
     Ok(())
 }
 
-/// Residuals within `tol`; complementarity (|y_i · slack_i|) relative to the largest
-/// multiplier. A shift that makes the rows nearly inconsistent drives multipliers
-/// to 1e5, and a slack of 2e-12 then gives 3.6e-7 on the warm and the cold solve
-/// alike (seed 4299500497466771663 of `warm_start_after_bound_update`).
+/// Residuals within `tol`; complementarity (|y_i · slack_i|) and stationarity
+/// relative to the largest multiplier (at least 1). A shift that makes the rows
+/// nearly inconsistent drives multipliers to 1e5, and a slack of 2e-12 then gives
+/// 3.6e-7 on the warm and the cold solve alike (seed 4299500497466771663 of
+/// `warm_start_after_bound_update`). Columns fixed where they force multipliers of
+/// 3e9 leave Px + q + Aᵀy + z at 2.4e-7 (cold) and 9.5e-7 (warm), a few units of
+/// round-off of terms that size (seed 5252725527867534642 of the frozen and held
+/// column properties).
 fn kkt_ok(sol: &solver::Solution, tol: f64) -> Result<(), TestCaseError> {
     prop_assert!(sol.prim_res <= tol, "primal residual {:e}", sol.prim_res);
-    prop_assert!(sol.dual_res <= tol, "dual residual {:e}", sol.dual_res);
     let multipliers = sol.y.iter().chain(&sol.z).fold(1.0f64, |a, v| a.max(v.abs()));
+    prop_assert!(sol.dual_res <= tol * multipliers, "dual residual {:e} (largest multiplier {:e})", sol.dual_res, multipliers);
     prop_assert!(sol.comp_res <= tol * multipliers, "complementarity {:e} (largest multiplier {:e})", sol.comp_res, multipliers);
     Ok(())
 }
@@ -55,14 +59,14 @@ fn a_degenerate_exchange_in_the_proximal_rounds_is_solved_with_a_larger_eps() {
 
 /// A case a random local run found in stop 12: P ≻ 0 (λ_min ≥ 0.1), the solver's
 /// point passes KKT at 1e-8 and has the planted objective to 1e-8, but x[9] is
-/// 6.6e-6 away from the planted x*, above `planted_definite`'s 1e-6. The planted
-/// x* is a vertex: 15 constraints active on 15 columns, nearly dependent (their
-/// matrix has σ_min = 1.1e-5). The solver leaves one of them, x[13] ≤ ub, out of
-/// its working set, violated by 1.2e-10 (inside the primal tolerance), and
-/// satisfies the other 14 to round-off. Moving that one bound by 1.2e-10 moves the
-/// vertex by up to 5.5e4 times as much, which is all of the difference. The test
-/// checks that explanation: the difference is the vertex's sensitivity times that
-/// violation, to 1e-9.
+/// 6.6e-6 away from the planted x*, above the 1e-6 that `planted_definite` once
+/// asked for. The planted x* is a vertex: 15 constraints active on 15 columns,
+/// nearly dependent (their matrix has σ_min = 1.1e-5). The solver leaves one of
+/// them, x[13] ≤ ub, out of its working set, violated by 1.2e-10 (inside the
+/// primal tolerance), and satisfies the other 14 to round-off. Moving that one
+/// bound by 1.2e-10 moves the vertex by up to 5.5e4 times as much, which is all of
+/// the difference. The test checks that explanation: the difference is the
+/// vertex's sensitivity times that violation, to 1e-9.
 #[test]
 fn a_nearly_dependent_vertex_pins_x_only_to_the_primal_tolerance() {
     use faer::linalg::solvers::Solve;
@@ -223,7 +227,15 @@ fn shifted_rows(seed: u64, n: usize, m: usize, shift: f64) -> solver::QpProblem 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]
 
-    /// P ≻ 0: the planted optimum is the unique one.
+    /// P ≻ 0: the planted optimum is the unique one, and x is as close to it as the
+    /// residuals allow. With λ the least eigenvalue of P and μ* the planted
+    /// multipliers, L(x) = f(x) + μ*ᵀ(Cx − b) is λ-strongly convex with minimiser
+    /// x*, so λ/2‖x − x*‖² ≤ f(x) − f* + Σ|μ*_i|·(violation of row i at x). The
+    /// generator has λ ≥ 0.1, |μ*_i| ≤ 2 and at most n planted active constraints,
+    /// and every violation is at most `prim_res`. A fixed 1e-6 on x is not implied:
+    /// at a nearly dependent vertex a violation inside the primal tolerance moves x
+    /// 1e5 times as far (seeds 6675447796486346874 and 1566796185850673300; see
+    /// `a_nearly_dependent_vertex_pins_x_only_to_the_primal_tolerance`).
     #[test]
     fn planted_definite(seed in any::<u64>(), n in 1usize..25, m in 0usize..30) {
         let pl = planted::feasible(seed, n, m, n);
@@ -231,11 +243,13 @@ proptest! {
         let sol = s.solve().clone();
         prop_assert_eq!(sol.status, Status::Optimal);
         kkt_ok(&sol, 1e-8)?;
-        for j in 0..n {
-            prop_assert!((sol.x[j] - pl.x[j]).abs() <= 1e-6 * (1.0 + pl.x[j].abs()),
-                "x[{}] = {} vs planted {}", j, sol.x[j], pl.x[j]);
-        }
         prop_assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()));
+        let (lambda, mu_max) = (0.1, 2.0);
+        let roundoff = 1e-14 * (1.0 + pl.objective.abs());
+        let excess = (sol.objective - pl.objective + mu_max * n as f64 * sol.prim_res + roundoff).max(0.0);
+        let bound = (2.0 / lambda * excess).sqrt();
+        let dist = (0..n).map(|j| (sol.x[j] - pl.x[j]).powi(2)).sum::<f64>().sqrt();
+        prop_assert!(dist <= bound, "‖x − x*‖ = {:e} above the bound {:e} the residuals give", dist, bound);
     }
 
     /// The dual objective bounds the optimum from below at every stop of the dual
@@ -355,6 +369,34 @@ fn fix_some_columns(prob: &solver::QpProblem, seed: u64, x0: &[f64]) -> (planted
         }
     }
     (rng, lb, ub, fixed)
+}
+
+/// A draw of `frozen_columns_match_a_cold_solve` that a cold solve leaves
+/// undecided (stop 23's random local runs; the code before that stop fails it the
+/// same way). With the drawn columns fixed the problem is infeasible (CPLEX, at
+/// feasibility tolerances 1e-6 and 1e-9), and the solve that holds them frozen
+/// proves it. The cold solve's multipliers stall near 3e9 after 64 iterations
+/// with a residual of 1e-5 of their size on columns bounded on one side only: no
+/// certificate, and `numerical_error` after the retry with Bland's rule. Not a
+/// wrong answer, but none. The test fails once the cold solve proves
+/// infeasibility: then remove it, and put the draw into the property's
+/// regression file.
+#[test]
+fn known_failure_a_cold_solve_whose_ray_stalls_is_undecided() {
+    let seed = 15210894455624882694;
+    let prob = planted::feasible(seed, 15, 6, 15).problem;
+    let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+    let x0 = s.solve().x.clone();
+    let (_, lb, ub, _) = fix_some_columns(&prob, seed, &x0);
+    s.update_bounds(None, None, Some(&lb), Some(&ub)).unwrap();
+    s.freeze_fixed_columns();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+    let mut changed = prob.clone();
+    (changed.lb, changed.ub) = (lb, ub);
+    let mut cold = QpSolver::new(&changed, Settings::default()).unwrap();
+    let status = cold.solve().status;
+    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
+    println!("KNOWN FAILURE frozen-columns seed {seed}: the cold solve of an infeasible problem ends in {status} (the frozen solve proves infeasibility)");
 }
 
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,

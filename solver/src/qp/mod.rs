@@ -250,6 +250,7 @@ struct Workspace {
     /// then unscales it instead of multiplying by the original A again.
     ax_final: bool,
     tmp_n: Vec<f64>,
+    farkas: FarkasScratch,
     tmp_m: Vec<f64>,
     /// Whether `xk` holds a usable prox centre from a previous solve or the caller.
     have_x: bool,
@@ -328,6 +329,7 @@ impl Workspace {
             ax: vec![0.0; m],
             ax_final: false,
             tmp_n: vec![0.0; n],
+            farkas: FarkasScratch::new(n, m),
             tmp_m: vec![0.0; m],
             have_x: false,
             changes: 0,
@@ -1783,7 +1785,7 @@ impl QpSolver {
         for t in 0..k {
             put(self.ws.w[t], -sgn * self.ws.alpha[t]);
         }
-        farkas_certificate(&self.orig, &self.sol.y, &self.sol.z, &mut self.ws.tmp_n)
+        farkas_certificate(&self.orig, &self.sol.y, &self.sol.z, &mut self.ws.tmp_n, &mut self.ws.farkas)
     }
 
     /// Projection for the CG below: g = H⁻¹(r − C_Wᵀv) with C_W g = 0, i.e.
@@ -1914,6 +1916,15 @@ impl QpSolver {
         }
         let rscale = 1.0 + self.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         if self.ws.tmp_n.iter().fold(0.0f64, |a, v| a.max(v.abs())) > 1e-11 * rscale {
+            return Face::Failed;
+        }
+        // The same residual on the original data, held to the rounds' own test
+        // (`eps_dual`, relative to the original q): where the scaling made a
+        // column small, 1e-11 here was 1.5e-8 there (seed 1058371791971322714 of
+        // `planted_semidefinite`), and the point was called optimal.
+        let qscale = 1.0 + self.orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let (c, d) = (self.scaling.c, &self.scaling.d);
+        if (0..n).any(|j| !((self.ws.tmp_n[j] / (c * d[j])).abs() <= self.settings.eps_dual * qscale)) {
             return Face::Failed;
         }
         // Primal feasibility of every constraint.
@@ -2105,7 +2116,7 @@ impl QpSolver {
         // An infeasible problem drives the multipliers of a dual method to infinity;
         // when the iterations end without a verdict, the multipliers may already be
         // a Farkas certificate. Checked on the original data, it is a proof.
-        if matches!(sol.status, Status::NumericalError | Status::MaxIterations) && farkas_certificate(orig, &sol.y, &sol.z, &mut self.ws.tmp_n) {
+        if matches!(sol.status, Status::NumericalError | Status::MaxIterations) && farkas_certificate(orig, &sol.y, &sol.z, &mut self.ws.tmp_n, &mut self.ws.farkas) {
             sol.status = Status::PrimalInfeasible;
         }
     }
@@ -2139,8 +2150,8 @@ fn objective_at(p: &Csr, q: &[f64], x: &[f64], work: &mut [f64]) -> f64 {
 
 /// Whether (y, z) proves `l ≤ Ax ≤ u, lb ≤ x ≤ ub` infeasible: `Aᵀy + z ≈ 0` while the
 /// support `Σ u_i y_i⁺ + l_i y_i⁻ + Σ ub_j z_j⁺ + lb_j z_j⁻ < 0` (OSQP's test, both
-/// relative to ‖(y, z)‖∞). A fixed column's z_j is replaced by −(Aᵀy)_j, the best
-/// choice, as either sign is allowed there. `work` has length n.
+/// relative to ‖(y, z)‖∞). Where the bound it needs is finite (on a fixed column
+/// always), z_j is replaced by −(Aᵀy)_j, the best choice. `work` has length n.
 ///
 /// A column with an infinite bound is taken to lie within [`FARKAS_FAR`] times the
 /// data's largest finite bound: a certificate then says that no point that close is
@@ -2148,13 +2159,14 @@ fn objective_at(p: &Csr, q: &[f64], x: &[f64], work: &mut [f64]) -> f64 {
 /// are a ray plus the finite part of where it started, so (Aᵀy + z)_j is not zero
 /// but that part over the ray (seen: 4e-13 on a ray of 5e13 with multipliers of 20
 /// and 100 from the start), and an exact test never passes.
-fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> bool {
+///
+/// Round-off of that size on a column where no z can absorb it, times the far
+/// range, can still refute a true certificate, so that part of the ray is
+/// cancelled first (`cancel_unabsorbable_residual`).
+fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64], fs: &mut FarkasScratch) -> bool {
     const EPS_INF: f64 = 1e-7;
     // Aᵀy. A frozen column's z comes from stationarity, not from the ray.
-    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
-    for j in 0..p.n() {
-        work[j] = (cp[j]..cp[j + 1]).map(|k| av[k] * y[ri[k]]).sum();
-    }
+    a_transpose_times(p, y, work);
     let fixed = |j: usize| p.lb[j] == p.ub[j];
     let z_of = |j: usize, work: &[f64]| if fixed(j) { -work[j] } else { z[j] };
     let norm = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -2162,31 +2174,184 @@ fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64]) -> 
     if !(norm > 0.0) || !norm.is_finite() {
         return false;
     }
+    // The ray at unit size: ŷ = y / norm, and Aᵀŷ in `work`.
+    for (yh, v) in fs.y.iter_mut().zip(y) {
+        *yh = v / norm;
+    }
+    work.iter_mut().for_each(|v| *v /= norm);
+    let largest = p.lb.iter().chain(&p.ub).chain(&p.l).chain(&p.u).filter(|v| v.is_finite()).fold(1.0f64, |a, v| a.max(v.abs()));
+    let far = FARKAS_FAR * largest;
+    cancel_unabsorbable_residual(p, work, far, fs);
     let side = |d: f64, lo: f64, hi: f64| if d > 0.0 { d * hi } else if d < 0.0 { d * lo } else { 0.0 };
+    // ẑ_j = −(Aᵀŷ)_j, which leaves column j no residual, wherever the bound that
+    // sign needs is finite (always on a fixed column); elsewhere the solver's z_j.
+    // A residual the far range turns into slack weighs more than the bound does in
+    // the support: 1e-14 on a column bounded on one side refuted a contradiction
+    // of 4e-5 (seed 10901512684560666196 of
+    // `held_uncoupled_columns_match_a_cold_solve`; CPLEX finds it infeasible).
     let mut support = 0.0;
-    for (i, &d) in y.iter().enumerate() {
-        support += side(d / norm, p.l[i], p.u[i]);
+    for (i, &d) in fs.y.iter().enumerate() {
+        support += side(d, p.l[i], p.u[i]);
     }
     for j in 0..p.n() {
-        support += side(z_of(j, work) / norm, p.lb[j], p.ub[j]);
+        let cancel = -work[j];
+        let zj = if fixed(j) || side(cancel, p.lb[j], p.ub[j]).is_finite() { cancel } else { z[j] / norm };
+        support += side(zj, p.lb[j], p.ub[j]);
+        work[j] += zj;
     }
     if !(support < -EPS_INF) {
         return false;
     }
-    for j in 0..p.n() {
-        work[j] = (work[j] + z_of(j, work)) / norm;
-    }
     // For feasible x, rᵀx = yᵀAx + zᵀx ≤ support with r = Aᵀy + z: a contradiction
     // when |rᵀx| is surely below −support. Bound |rᵀx| by the box, and a column
     // without one by the far range.
-    let largest = p.lb.iter().chain(&p.ub).chain(&p.l).chain(&p.u).filter(|v| v.is_finite()).fold(1.0f64, |a, v| a.max(v.abs()));
-    let far = FARKAS_FAR * largest;
     let mut slack = 0.0;
     for j in 0..p.n() {
         let xm = p.lb[j].abs().max(p.ub[j].abs());
         slack += work[j].abs() * if xm.is_finite() { xm } else { far };
     }
     slack < -0.5 * support
+}
+
+/// out = Aᵀy.
+fn a_transpose_times(p: &QpProblem, y: &[f64], out: &mut [f64]) {
+    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
+    for j in 0..p.n() {
+        out[j] = (cp[j]..cp[j + 1]).map(|k| av[k] * y[ri[k]]).sum();
+    }
+}
+
+/// Most columns whose residual [`cancel_unabsorbable_residual`] removes.
+const FARKAS_CANCEL_MAX: usize = 32;
+
+/// Buffers of [`farkas_certificate`], sized at setup.
+#[derive(Debug, Clone)]
+struct FarkasScratch {
+    /// The ray ŷ at unit size.
+    y: Vec<f64>,
+    /// Columns with a residual that no z can absorb.
+    cols: Vec<usize>,
+    /// Their normal matrix A_RFᵀA_RF (row-major), then its Cholesky factor.
+    normal: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl FarkasScratch {
+    fn new(n: usize, m: usize) -> Self {
+        let cap = n.min(FARKAS_CANCEL_MAX);
+        Self { y: vec![0.0; m], cols: Vec::with_capacity(cap), normal: vec![0.0; cap * cap], w: vec![0.0; cap] }
+    }
+}
+
+/// Take the residual (Aᵀŷ)_F off the columns F where no z can absorb it (the bound
+/// that z would need is infinite), by the least change of the rows R the ray
+/// uses: ŷ_R += A_RF w with (A_RFᵀA_RF) w = −(Aᵀŷ)_F. A diverging ray carries
+/// round-off there: 1e-13 of its norm on a column without bounds, times the far
+/// range, refuted a true certificate (seed 8677632311139230211 of
+/// `frozen_columns_match_a_cold_solve`; CPLEX finds the problem infeasible).
+/// Leaves ŷ alone when F is empty, larger than [`FARKAS_CANCEL_MAX`], when A_RF
+/// is rank deficient, or when the change would be more than round-off; `aty`
+/// (Aᵀŷ) follows ŷ. The caller tests the changed ray as it would any other.
+fn cancel_unabsorbable_residual(p: &QpProblem, aty: &mut [f64], far: f64, fs: &mut FarkasScratch) {
+    let n = p.n();
+    let cap = fs.w.len();
+    fs.cols.clear();
+    for j in 0..n {
+        // The z that would cancel the residual needs this bound; below 1e-9 over
+        // the far range the residual cannot matter to the test.
+        let needed = if aty[j] > 0.0 { p.lb[j] } else { p.ub[j] };
+        if aty[j].abs() * far > 1e-9 && needed.is_infinite() {
+            if fs.cols.len() == cap {
+                return;
+            }
+            fs.cols.push(j);
+        }
+    }
+    let k = fs.cols.len();
+    if k == 0 {
+        return;
+    }
+    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
+    let yh = &fs.y;
+    // Entries of two columns over the rows the ray uses (row indices are sorted).
+    let dot = |ja: usize, jb: usize| {
+        let (mut s, mut ka, mut kb) = (0.0, cp[ja], cp[jb]);
+        while ka < cp[ja + 1] && kb < cp[jb + 1] {
+            match ri[ka].cmp(&ri[kb]) {
+                core::cmp::Ordering::Less => ka += 1,
+                core::cmp::Ordering::Greater => kb += 1,
+                core::cmp::Ordering::Equal => {
+                    if yh[ri[ka]] != 0.0 {
+                        s += av[ka] * av[kb];
+                    }
+                    ka += 1;
+                    kb += 1;
+                }
+            }
+        }
+        s
+    };
+    let g = &mut fs.normal[..k * k];
+    for a in 0..k {
+        for b in 0..=a {
+            g[a * k + b] = dot(fs.cols[a], fs.cols[b]);
+        }
+    }
+    // Cholesky (lower), refused on a pivot that is small against the diagonal.
+    let dmax = (0..k).fold(0.0f64, |acc, a| acc.max(g[a * k + a]));
+    for a in 0..k {
+        for b in 0..=a {
+            let mut v = g[a * k + b];
+            for c in 0..b {
+                v -= g[a * k + c] * g[b * k + c];
+            }
+            if a == b {
+                if !(v > 1e-12 * dmax) {
+                    return;
+                }
+                g[a * k + a] = v.sqrt();
+            } else {
+                g[a * k + b] = v / g[b * k + b];
+            }
+        }
+    }
+    let w = &mut fs.w[..k];
+    for a in 0..k {
+        let mut v = -aty[fs.cols[a]];
+        for c in 0..a {
+            v -= g[a * k + c] * w[c];
+        }
+        w[a] = v / g[a * k + a];
+    }
+    for a in (0..k).rev() {
+        let mut v = w[a];
+        for c in a + 1..k {
+            v -= g[c * k + a] * w[c];
+        }
+        w[a] = v / g[a * k + a];
+    }
+    // A correction of round-off, not another ray: ŷ has unit size, and a change
+    // beyond 1e-6 of it is refused (it can take the ray apart: forcing three
+    // residuals to zero over three rows took ŷ from 0.8 to 1e-8).
+    let mut change = 0.0f64;
+    for (a, &j) in fs.cols.iter().enumerate() {
+        for t in cp[j]..cp[j + 1] {
+            if fs.y[ri[t]] != 0.0 {
+                change = change.max((av[t] * w[a]).abs());
+            }
+        }
+    }
+    if !(change <= 1e-6) {
+        return;
+    }
+    for (a, &j) in fs.cols.iter().enumerate() {
+        for t in cp[j]..cp[j + 1] {
+            if fs.y[ri[t]] != 0.0 {
+                fs.y[ri[t]] += av[t] * w[a];
+            }
+        }
+    }
+    a_transpose_times(p, &fs.y, aty);
 }
 
 /// How far, relative to the data's largest finite bound, [`farkas_certificate`]
@@ -2237,12 +2402,13 @@ mod tests {
         // y = −1 proves x0 + x1 ≥ 3 infeasible with z = (1, 1). A solver that held x0
         // as a constant reports z0 from stationarity (here 0): still a proof, as
         // z0 may take either sign.
-        let mut work = [0.0; 2];
-        assert!(farkas_certificate(&two_columns(3.0, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
-        // With x0 free in [0, 1] that z is no certificate (Aᵀy + z ≠ 0) ...
-        assert!(!farkas_certificate(&two_columns(3.0, 0.0), &[-1.0], &[0.0, 1.0], &mut work));
-        // ... and nothing proves a feasible problem infeasible.
-        assert!(!farkas_certificate(&two_columns(1.5, 1.0), &[-1.0], &[0.0, 1.0], &mut work));
+        let (mut work, mut fs) = ([0.0; 2], FarkasScratch::new(2, 1));
+        assert!(farkas_certificate(&two_columns(3.0, 1.0), &[-1.0], &[0.0, 1.0], &mut work, &mut fs));
+        // With x0 in [0, 1], z0 = 1 is what its upper bound allows, and is taken.
+        assert!(farkas_certificate(&two_columns(3.0, 0.0), &[-1.0], &[0.0, 0.0], &mut work, &mut fs));
+        // Nothing proves a feasible problem infeasible.
+        assert!(!farkas_certificate(&two_columns(1.5, 1.0), &[-1.0], &[0.0, 1.0], &mut work, &mut fs));
+        assert!(!farkas_certificate(&two_columns(2.0, 0.0), &[-1.0], &[0.0, 0.0], &mut work, &mut fs));
     }
 
     /// The dual objective at μ = 0 without the product with P equals f at the
@@ -2272,15 +2438,39 @@ mod tests {
         QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![1.0, -inf], vec![inf, 1.0], vec![0.0, -inf], vec![inf, inf]).unwrap()
     }
 
+    /// `x0 ≥ 1` with x0 ∈ [0, 0.5], and `x1 ≤ 1` with x1 free.
+    fn infeasible_row_and_free_row(x0_ub: f64) -> QpProblem {
+        let p = csc_from_triplets(2, 2, &[(0, 0, 1.0), (1, 1, 1.0)]).unwrap();
+        let a = csc_from_triplets(2, 2, &[(0, 0, 1.0), (1, 1, 1.0)]).unwrap();
+        let inf = f64::INFINITY;
+        QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![1.0, -inf], vec![inf, 1.0], vec![0.0, -inf], vec![x0_ub, inf]).unwrap()
+    }
+
+    #[test]
+    fn a_rays_residual_on_a_free_column_is_cancelled_before_the_test() {
+        let (mut work, mut fs) = ([0.0; 2], FarkasScratch::new(2, 2));
+        // y = (−1, 1e-8), z = (1, 0): the support is −0.5, but 1e-8 is left on the
+        // free x1, which the far range (1e9) would turn into 10. Moving y1 to 0
+        // takes it off, and row 0 with x0's bound is the proof.
+        assert!(farkas_certificate(&infeasible_row_and_free_row(0.5), &[-1.0, 1e-8], &[1.0, 0.0], &mut work, &mut fs));
+        assert!(fs.y[1].abs() < 1e-15, "the free column's residual is cancelled: ŷ1 = {}", fs.y[1]);
+        // The cancelled ray is tested like any other: with x0 ≤ 2 the problem is
+        // feasible and nothing proves otherwise.
+        assert!(!farkas_certificate(&infeasible_row_and_free_row(2.0), &[-1.0, 1e-8], &[1.0, 0.0], &mut work, &mut fs));
+        // A residual that only a change of the ray itself would remove stays.
+        assert!(!farkas_certificate(&infeasible_row_and_free_row(0.5), &[-1.0, 1e-3], &[1.0, 0.0], &mut work, &mut fs));
+    }
+
     #[test]
     fn a_certificate_covers_free_columns_up_to_the_far_range() {
-        let mut work = [0.0; 2];
+        let (mut work, mut fs) = ([0.0; 2], FarkasScratch::new(2, 2));
         // x0 = −1 with a diverging ray's leftover on the free x1: y = (−1, 1e-12).
         // Feasible points need x0 ≥ 1e12 > 1e9: proven infeasible within that range.
-        assert!(farkas_certificate(&far_point(1e-12), &[-1.0, 1e-12], &[0.0, 0.0], &mut work));
+        assert!(farkas_certificate(&far_point(1e-12), &[-1.0, 1e-12], &[0.0, 0.0], &mut work, &mut fs));
         // At a = 1e-9 the point x0 = 1e9 is feasible and inside the range: no proof.
-        assert!(!farkas_certificate(&far_point(1e-9), &[-1.0, 0.0], &[0.0, 0.0], &mut work));
-        // The sign of z still has to match a finite bound.
-        assert!(!farkas_certificate(&far_point(1e-12), &[-1.0, 0.0], &[0.0, -1.0], &mut work));
+        assert!(!farkas_certificate(&far_point(1e-9), &[-1.0, 0.0], &[0.0, 0.0], &mut work, &mut fs));
+        // The sign of z still has to match a finite bound: z0 = 1 needs x0 ≤ ub, and
+        // x0 has none (−(Aᵀy)_0 = 1e-12 would need it as well).
+        assert!(!farkas_certificate(&far_point(1e-12), &[-1.0, 0.0], &[1.0, 0.0], &mut work, &mut fs));
     }
 }
