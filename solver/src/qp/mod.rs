@@ -2309,7 +2309,7 @@ fn cancel_unabsorbable_residual(p: &QpProblem, aty: &mut [f64], far: f64, fs: &m
                 if !(v > 1e-12 * dmax) {
                     return;
                 }
-                g[a * k + a] = v.sqrt();
+                g[a * k + a] = libm::sqrt(v);
             } else {
                 g[a * k + b] = v / g[b * k + b];
             }
