@@ -226,6 +226,14 @@ pub fn entry(p: &SparseColMat<usize, f64>, row: usize, col: usize) -> f64 {
     }
 }
 
+/// y = Pᵀ x for a sparse matrix stored by columns (any shape: y has ncols entries).
+pub(crate) fn csc_matvec_transposed(p: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    let (cp, ri, val) = (p.symbolic().col_ptr(), p.symbolic().row_idx(), p.val());
+    for j in 0..p.ncols() {
+        y[j] = (cp[j]..cp[j + 1]).map(|k| val[k] * x[ri[k]]).sum();
+    }
+}
+
 /// y = P x for a sparse matrix stored by columns (any shape: y has nrows entries).
 pub fn csc_matvec(p: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
     y.iter_mut().for_each(|v| *v = 0.0);

@@ -82,7 +82,7 @@ use alloc::vec::Vec;
 
 
 use crate::clock::Clock;
-use crate::problem::{check_symmetric, csc_matvec};
+use crate::problem::{check_symmetric, csc_matvec, csc_matvec_transposed};
 use crate::solution::{ActiveBound, Solution, Status};
 use crate::{Error, QpProblem, Settings};
 use gram::{Append, Gram};
@@ -626,6 +626,12 @@ impl QpSolver {
             self.ws.g[t] = self.c_dot(self.ws.w[t], &self.ws.hc);
         }
         self.c_dot(i, &self.ws.hc)
+    }
+
+    /// The rounds' test of a dual residual in the original units: `eps_dual`
+    /// relative to the original q.
+    fn dual_tolerance(&self) -> f64 {
+        self.settings.eps_dual * (1.0 + self.orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs())))
     }
 
     /// Primal tolerance of constraint i at scaled bound b: `eps_primal·max(1, |b|)`
@@ -1290,8 +1296,7 @@ impl QpSolver {
                 step = step.max(d);
                 resid = resid.max(self.eps * d / (self.scaling.c * self.scaling.d[j]));
             }
-            let qscale = 1.0 + self.orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let settled = resid <= self.settings.eps_dual * qscale;
+            let settled = resid <= self.dual_tolerance();
             if !clean && settled {
                 // Converged but for a row set aside in a degenerate exchange that
                 // the point still violates: H = P + εI is too ill-conditioned to
@@ -1922,9 +1927,8 @@ impl QpSolver {
         // (`eps_dual`, relative to the original q): where the scaling made a
         // column small, 1e-11 here was 1.5e-8 there (seed 1058371791971322714 of
         // `planted_semidefinite`), and the point was called optimal.
-        let qscale = 1.0 + self.orig.q.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let (c, d) = (self.scaling.c, &self.scaling.d);
-        if (0..n).any(|j| !((self.ws.tmp_n[j] / (c * d[j])).abs() <= self.settings.eps_dual * qscale)) {
+        let (c, d, tol) = (self.scaling.c, &self.scaling.d, self.dual_tolerance());
+        if (0..n).any(|j| !((self.ws.tmp_n[j] / (c * d[j])).abs() <= tol)) {
             return Face::Failed;
         }
         // Primal feasibility of every constraint.
@@ -2166,7 +2170,7 @@ fn objective_at(p: &Csr, q: &[f64], x: &[f64], work: &mut [f64]) -> f64 {
 fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64], fs: &mut FarkasScratch) -> bool {
     const EPS_INF: f64 = 1e-7;
     // Aᵀy. A frozen column's z comes from stationarity, not from the ray.
-    a_transpose_times(p, y, work);
+    csc_matvec_transposed(&p.a, y, work);
     let fixed = |j: usize| p.lb[j] == p.ub[j];
     let z_of = |j: usize, work: &[f64]| if fixed(j) { -work[j] } else { z[j] };
     let norm = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
@@ -2211,14 +2215,6 @@ fn farkas_certificate(p: &QpProblem, y: &[f64], z: &[f64], work: &mut [f64], fs:
         slack += work[j].abs() * if xm.is_finite() { xm } else { far };
     }
     slack < -0.5 * support
-}
-
-/// out = Aᵀy.
-fn a_transpose_times(p: &QpProblem, y: &[f64], out: &mut [f64]) {
-    let (cp, ri, av) = (p.a.symbolic().col_ptr(), p.a.symbolic().row_idx(), p.a.val());
-    for j in 0..p.n() {
-        out[j] = (cp[j]..cp[j + 1]).map(|k| av[k] * y[ri[k]]).sum();
-    }
 }
 
 /// Most columns whose residual [`cancel_unabsorbable_residual`] removes.
@@ -2351,7 +2347,7 @@ fn cancel_unabsorbable_residual(p: &QpProblem, aty: &mut [f64], far: f64, fs: &m
             }
         }
     }
-    a_transpose_times(p, &fs.y, aty);
+    csc_matvec_transposed(&p.a, &fs.y, aty);
 }
 
 /// How far, relative to the data's largest finite bound, [`farkas_certificate`]
