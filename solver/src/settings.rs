@@ -47,12 +47,15 @@ pub struct Settings {
     pub scaling_iters: usize,
     /// A warm-started solve that ends in `numerical_error` is solved once more from
     /// cold, and a cold solve that still does, once more from cold with Bland's
-    /// rule from its first iteration (all within the same time limit).
+    /// rule from its first iteration, and then with its fixed columns held as
+    /// constants (all within the same time limit).
     /// Near-infeasible problems can leave a nearly dependent working set on one
     /// path that another path avoids: seen on planted problems whose rows were
     /// shifted, one start proving infeasibility where the other stalled in a
     /// degenerate exchange cycle, which Bland's rule broke on the three such draws
-    /// of 30 × 20 000 cases. Branch and bound turns it off, as it retries its node
+    /// of 30 × 20 000 cases. Pinned fixed bounds can take multipliers of 3e9 that
+    /// stall the ray of an infeasible problem; frozen, the same problem is proven
+    /// infeasible. Branch and bound turns it off, as it retries its node
     /// QPs itself. Default `true`.
     pub cold_retry: bool,
 }

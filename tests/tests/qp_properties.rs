@@ -371,32 +371,43 @@ fn fix_some_columns(prob: &solver::QpProblem, seed: u64, x0: &[f64]) -> (planted
     (rng, lb, ub, fixed)
 }
 
-/// A draw of `frozen_columns_match_a_cold_solve` that a cold solve leaves
-/// undecided (stop 23's random local runs; the code before that stop fails it the
-/// same way). With the drawn columns fixed the problem is infeasible (CPLEX, at
-/// feasibility tolerances 1e-6 and 1e-9), and the solve that holds them frozen
-/// proves it. The cold solve's multipliers stall near 3e9 after 64 iterations
-/// with a residual of 1e-5 of their size on columns bounded on one side only: no
-/// certificate, and `numerical_error` after the retry with Bland's rule. Not a
-/// wrong answer, but none. The test fails once the cold solve proves
-/// infeasibility: then remove it, and put the draw into the property's
-/// regression file.
+/// A draw of `frozen_columns_match_a_cold_solve` (stop 23's random local runs).
+/// With the drawn columns fixed the problem is infeasible (CPLEX, at feasibility
+/// tolerances 1e-6 and 1e-9), and the solve that holds them frozen proves it. A
+/// cold solve pins their bounds instead: its multipliers stall near 3e9 with a
+/// residual of 1e-5 of their size on columns bounded on one side only, no
+/// certificate, and before stop 24 `numerical_error` after the retry with Bland's
+/// rule. Its last retry now holds the fixed columns frozen. Afterwards the solver
+/// is the caller's again: with the same columns fixed at the first optimum (a
+/// feasible problem), it finds that optimum with their bounds pinned in the
+/// working set, not frozen.
 #[test]
-fn known_failure_a_cold_solve_whose_ray_stalls_is_undecided() {
+fn a_cold_solve_whose_ray_stalls_is_retried_with_the_fixed_columns_frozen() {
     let seed = 15210894455624882694;
     let prob = planted::feasible(seed, 15, 6, 15).problem;
     let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
-    let x0 = s.solve().x.clone();
-    let (_, lb, ub, _) = fix_some_columns(&prob, seed, &x0);
-    s.update_bounds(None, None, Some(&lb), Some(&ub)).unwrap();
-    s.freeze_fixed_columns();
-    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+    let first = s.solve().clone();
+    let (_, lb, ub, fixed) = fix_some_columns(&prob, seed, &first.x);
     let mut changed = prob.clone();
     (changed.lb, changed.ub) = (lb, ub);
     let mut cold = QpSolver::new(&changed, Settings::default()).unwrap();
-    let status = cold.solve().status;
-    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
-    println!("KNOWN FAILURE frozen-columns seed {seed}: the cold solve of an infeasible problem ends in {status} (the frozen solve proves infeasibility)");
+    assert_eq!(cold.solve().status, Status::PrimalInfeasible);
+    let no_retry = Settings::builder().cold_retry(false).build().unwrap();
+    let mut plain = QpSolver::new(&changed, no_retry).unwrap();
+    assert_eq!(plain.solve().status, Status::NumericalError, "the first attempt alone decides now: this test no longer covers the retry");
+    let (mut lb, mut ub) = (prob.lb.clone(), prob.ub.clone());
+    for j in (0..prob.n()).filter(|&j| fixed[j]) {
+        (lb[j], ub[j]) = (first.x[j], first.x[j]);
+    }
+    cold.update_bounds(None, None, Some(&lb), Some(&ub)).unwrap();
+    let again = cold.solve().clone();
+    assert_eq!(again.status, Status::Optimal);
+    kkt_ok(&again, 1e-8).unwrap();
+    assert!((again.objective - first.objective).abs() <= 1e-8 * (1.0 + first.objective.abs()));
+    let m = prob.m();
+    for j in (0..prob.n()).filter(|&j| fixed[j]) {
+        assert!(again.working_set.iter().any(|&(i, _)| i == m + j), "column {j} is fixed but not pinned: still frozen");
+    }
 }
 
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,

@@ -56,7 +56,8 @@
 //! problem. Then the multipliers, which diverge along the dual ray, are tested as a
 //! Farkas certificate on the original data (`farkas_certificate`). A hot restart
 //! that still ends in `numerical_error` is solved once more from cold, and a cold
-//! solve that does, once more with Bland's rule from the start
+//! solve that does, once more with Bland's rule from the start, and at last with
+//! every fixed column held as a constant instead of pinned by its bound
 //! ([`Settings::cold_retry`]).
 //!
 //! A violated row that depends on the working set proves infeasibility when its
@@ -162,6 +163,9 @@ pub struct QpSolver {
     /// mask and a list (capacity n).
     frozen: Vec<bool>,
     frozen_cols: Vec<usize>,
+    /// The caller's frozen mask while a failed solve is retried with every fixed
+    /// column frozen.
+    frozen_saved: Vec<bool>,
     /// The frozen set changed since H was factorised: the next solve refactorises.
     refactor_due: bool,
     /// A fast freeze or thaw could not update the Gram factor: H⁻¹ is up to
@@ -430,6 +434,7 @@ impl QpSolver {
             factor_gen: 0,
             frozen: vec![false; n],
             frozen_cols: Vec::with_capacity(n),
+            frozen_saved: vec![false; n],
             refactor_due: false,
             regram_due: false,
             hold_uncoupled: false,
@@ -1186,7 +1191,11 @@ impl QpSolver {
             self.ws.bland_from_start = true;
             let (status, more) = self.run(clock, t0);
             self.ws.bland_from_start = false;
-            self.finish(status, iters + more);
+            iters += more;
+            self.finish(status, iters);
+        }
+        if self.settings.cold_retry && self.sol.status == Status::NumericalError {
+            self.retry_with_fixed_columns_frozen(clock, t0, iters);
         }
         if self.prox_boost != 1.0 {
             // The next solve starts from the configured ε again.
@@ -1195,6 +1204,29 @@ impl QpSolver {
         }
         self.sol.solve_time_s = clock.now_s() - t0;
         &self.sol
+    }
+
+    /// The last retry of a failed solve: every fixed column held as a constant, so
+    /// that its bound leaves the working set. Pinned fixed bounds can take
+    /// multipliers of 3e9 on an infeasible problem, and the dual ray then stalls
+    /// short of a certificate (seed 15210894455624882694 of
+    /// `frozen_columns_match_a_cold_solve`, which the frozen solve proves
+    /// infeasible). The caller's frozen set comes back afterwards (the next solve
+    /// refactorises). Nothing to do without fixed columns outside the frozen set,
+    /// or while P needs the proximal rounds.
+    fn retry_with_fixed_columns_frozen(&mut self, clock: &dyn Clock, t0: f64, iters: usize) {
+        if self.eps > 0.0 || !(0..self.n).any(|j| self.column_fixed(j) && !self.frozen[j]) {
+            return;
+        }
+        self.frozen_saved.copy_from_slice(&self.frozen);
+        self.freeze_fixed_columns();
+        self.reset_warm_start();
+        let (status, more) = self.run(clock, t0);
+        self.finish(status, iters + more);
+        self.frozen.copy_from_slice(&self.frozen_saved);
+        self.finish_frozen_change();
+        self.refactor_due = true;
+        self.reset_warm_start();
     }
 
     /// One attempt: the proximal rounds (one round when P is definite). Bland's
