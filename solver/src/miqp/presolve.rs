@@ -198,6 +198,33 @@ pub(crate) fn propagate(
     queue: &mut RowQueue,
     seed: Seed,
 ) -> Propagation {
+    propagate_logged(rows, lb, ub, is_int, int_tol, reach, queue, seed, None)
+}
+
+/// What a probe keeps beside its box: the columns it changed, and the rows'
+/// activities over the box, which propagation keeps up to date.
+struct ProbeLog<'a> {
+    log: &'a mut ColumnLog,
+    acts: &'a mut RowActivities,
+}
+
+/// [`propagate`]; with a probe's log it marks every column whose bounds it
+/// changed (also on the way to `Infeasible`), so that the probe restores and
+/// merges only those, and reads and updates the logged activities instead of
+/// summing each visited row afresh (that sum was half of propagation's
+/// instructions on Example 1's closed loop).
+#[allow(clippy::too_many_arguments)]
+fn propagate_logged(
+    rows: Rows,
+    lb: &mut [f64],
+    ub: &mut [f64],
+    is_int: &[bool],
+    int_tol: f64,
+    reach: Reach,
+    queue: &mut RowQueue,
+    seed: Seed,
+    mut probe: Option<ProbeLog>,
+) -> Propagation {
     let Rows { index: ri, vals, l, u } = rows;
     let m = l.len();
     let free = |i: usize| l[i] == f64::NEG_INFINITY && u[i] == f64::INFINITY;
@@ -222,7 +249,10 @@ pub(crate) fn propagate(
         }
         budget -= 1;
         // Updated after a change: the box changes as we go.
-        let mut act = activity(ri, vals, i, lb, ub);
+        let mut act = match probe.as_ref() {
+            Some(pr) => pr.acts.cur[i],
+            None => activity(ri, vals, i, lb, ub),
+        };
         // A row the whole box satisfies bounds no column tighter than its box (a
         // third of the visits on Example 1's closed loop).
         if act.min_inf == 0 && act.max_inf == 0 && act.min >= l[i] && act.max <= u[i] {
@@ -282,6 +312,11 @@ pub(crate) fn propagate(
                     ub[j] = new_hi + margin(new_hi);
                 }
             }
+            if let Some(pr) = probe.as_mut() {
+                if lb[j] != old_lo || ub[j] != old_hi {
+                    pr.log.mark(j);
+                }
+            }
             if lb[j] > ub[j] {
                 // Continuous bounds that cross by round-off only are not a proof.
                 let tol = if is_int[j] { 0.0 } else { 1e-7 * lb[j].abs().max(1.0) };
@@ -295,7 +330,13 @@ pub(crate) fn propagate(
             if lb[j] != old_lo || ub[j] != old_hi {
                 // Only column j's share moved (recomputed, the planner's observation
                 // rows, up to 21 entries on Example 1, cost quadratic time).
-                act.replace((lo, hi), contribution(a, lb[j], ub[j]));
+                match probe.as_mut() {
+                    Some(pr) => {
+                        pr.acts.moved(ri, vals, j, (old_lo, old_hi), (lb[j], ub[j]));
+                        act = pr.acts.cur[i];
+                    }
+                    None => act.replace((lo, hi), contribution(a, lb[j], ub[j])),
+                }
                 ri.rows_of(j).iter().filter(|&&r| r != i && !free(r)).for_each(|&r| queue.push(r));
             }
         }
@@ -347,20 +388,138 @@ pub(crate) fn tighten_big_m(
     count
 }
 
-/// Scratch boxes of the probes, sized at setup.
+/// The columns whose bounds a probe changed, each listed once, sized at setup.
+#[derive(Debug, Clone)]
+struct ColumnLog {
+    marked: Vec<bool>,
+    cols: Vec<usize>,
+}
+
+impl ColumnLog {
+    fn new(n: usize) -> Self {
+        Self { marked: vec![false; n], cols: Vec::with_capacity(n) }
+    }
+
+    fn mark(&mut self, j: usize) {
+        if !self.marked[j] {
+            self.marked[j] = true;
+            self.cols.push(j);
+        }
+    }
+
+    fn clear(&mut self) {
+        for &j in &self.cols {
+            self.marked[j] = false;
+        }
+        self.cols.clear();
+    }
+}
+
+/// Every row's activity over a probe's box (`cur`) and over the root box the
+/// probes start from (`base`). A probe's bound changes update `cur` row by row;
+/// afterwards the rows of the columns it changed are copied back from `base`, so
+/// round-off never carries from one probe to the next. Where the root box or a
+/// coefficient changes, those rows are summed afresh.
+#[derive(Debug, Clone)]
+struct RowActivities {
+    cur: Vec<Activity>,
+    base: Vec<Activity>,
+}
+
+impl RowActivities {
+    fn new(m: usize) -> Self {
+        Self { cur: vec![Activity::default(); m], base: vec![Activity::default(); m] }
+    }
+
+    fn compute(&mut self, ri: &RowIndex, vals: &[f64], lb: &[f64], ub: &[f64]) {
+        for i in 0..self.base.len() {
+            self.base[i] = activity(ri, vals, i, lb, ub);
+        }
+        self.cur.copy_from_slice(&self.base);
+    }
+
+    /// Column j's bounds went from `old` to `new` in the probe's box.
+    fn moved(&mut self, ri: &RowIndex, vals: &[f64], j: usize, old: (f64, f64), new: (f64, f64)) {
+        for p in ri.col_start[j]..ri.col_start[j + 1] {
+            let a = vals[p];
+            if a != 0.0 {
+                self.cur[ri.col_rows[p]].replace(contribution(a, old.0, old.1), contribution(a, new.0, new.1));
+            }
+        }
+    }
+
+    /// The probe is over: its rows back to the root box.
+    fn restore(&mut self, ri: &RowIndex, log: &ColumnLog) {
+        for &k in &log.cols {
+            for &r in ri.rows_of(k) {
+                self.cur[r] = self.base[r];
+            }
+        }
+    }
+
+    /// The root box changed on `cols`: their rows summed afresh.
+    fn rebase(&mut self, ri: &RowIndex, vals: &[f64], lb: &[f64], ub: &[f64], cols: impl Iterator<Item = usize>) {
+        for k in cols {
+            for &r in ri.rows_of(k) {
+                self.rebase_row(ri, vals, lb, ub, r);
+            }
+        }
+    }
+
+    fn rebase_row(&mut self, ri: &RowIndex, vals: &[f64], lb: &[f64], ub: &[f64], r: usize) {
+        self.base[r] = activity(ri, vals, r, lb, ub);
+        self.cur[r] = self.base[r];
+    }
+}
+
+/// Scratch boxes of the probes, sized at setup. Between probes each box equals
+/// the root box: a probe changes a few columns, which its log lists, and only
+/// those are merged and restored (copying whole boxes per probe was a fifth of
+/// presolve on Example 1's closed loop).
 #[derive(Debug, Clone)]
 pub(crate) struct ProbeScratch {
     lb0: Vec<f64>,
     ub0: Vec<f64>,
     lb1: Vec<f64>,
     ub1: Vec<f64>,
+    log0: ColumnLog,
+    log1: ColumnLog,
+    acts: RowActivities,
+    /// Cover probing: how many of a row's live cases changed each column, the
+    /// union of their boxes there, and the columns with a count.
+    hits: Vec<u32>,
+    union_lb: Vec<f64>,
+    union_ub: Vec<f64>,
+    hit_cols: Vec<usize>,
     queue: RowQueue,
 }
 
 impl ProbeScratch {
     pub(crate) fn new(n: usize, m: usize) -> Self {
-        Self { lb0: vec![0.0; n], ub0: vec![0.0; n], lb1: vec![0.0; n], ub1: vec![0.0; n], queue: RowQueue::new(m) }
+        Self {
+            lb0: vec![0.0; n],
+            ub0: vec![0.0; n],
+            lb1: vec![0.0; n],
+            ub1: vec![0.0; n],
+            log0: ColumnLog::new(n),
+            log1: ColumnLog::new(n),
+            acts: RowActivities::new(m),
+            hits: vec![0; n],
+            union_lb: vec![0.0; n],
+            union_ub: vec![0.0; n],
+            hit_cols: Vec::with_capacity(n),
+            queue: RowQueue::new(m),
+        }
     }
+}
+
+/// Put `box_lb`/`box_ub` back to `lb`/`ub` on the logged columns, and clear the log.
+fn restore_logged(box_lb: &mut [f64], box_ub: &mut [f64], lb: &[f64], ub: &[f64], log: &mut ColumnLog) {
+    for &k in &log.cols {
+        box_lb[k] = lb[k];
+        box_ub[k] = ub[k];
+    }
+    log.clear();
 }
 
 /// What probing did.
@@ -404,37 +563,71 @@ pub(crate) fn probe_binaries(
 ) -> ProbeOutcome {
     let mut out = ProbeOutcome::default();
     let (cp, rows) = (a.symbolic().col_ptr(), a.symbolic().row_idx());
+    s.lb0.copy_from_slice(lb);
+    s.ub0.copy_from_slice(ub);
+    s.lb1.copy_from_slice(lb);
+    s.ub1.copy_from_slice(ub);
+    s.log0.clear();
+    s.log1.clear();
+    s.acts.compute(ri, vals, lb, ub);
     for &j in ints {
         if lb[j] != 0.0 || ub[j] != 1.0 {
             continue;
         }
-        s.lb0.copy_from_slice(lb);
-        s.ub0.copy_from_slice(ub);
         s.ub0[j] = 0.0;
+        s.log0.mark(j);
+        s.acts.moved(ri, vals, j, (0.0, 1.0), (0.0, 0.0));
         let seed = Seed::Columns(core::slice::from_ref(&j));
-        let dead0 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible);
-        s.lb1.copy_from_slice(lb);
-        s.ub1.copy_from_slice(ub);
+        let probe = ProbeLog { log: &mut s.log0, acts: &mut s.acts };
+        let dead0 = matches!(
+            propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+            Propagation::Infeasible
+        );
+        s.acts.restore(ri, &s.log0);
         s.lb1[j] = 1.0;
-        let dead1 = matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible);
+        s.log1.mark(j);
+        s.acts.moved(ri, vals, j, (0.0, 1.0), (1.0, 1.0));
+        let probe = ProbeLog { log: &mut s.log1, acts: &mut s.acts };
+        let dead1 = matches!(
+            propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+            Propagation::Infeasible
+        );
+        s.acts.restore(ri, &s.log1);
         match (dead0, dead1) {
             (true, true) => {
                 out.infeasible = true;
                 return out;
             }
             (true, false) | (false, true) => {
-                let (slb, sub) = if dead0 { (&s.lb1, &s.ub1) } else { (&s.lb0, &s.ub0) };
-                lb.copy_from_slice(slb);
-                ub.copy_from_slice(sub);
+                // The root box becomes the live value's box, which differs from it
+                // on that probe's columns only.
+                let (slb, sub, live) = if dead0 { (&s.lb1, &s.ub1, &s.log1) } else { (&s.lb0, &s.ub0, &s.log0) };
+                for &k in &live.cols {
+                    lb[k] = slb[k];
+                    ub[k] = sub[k];
+                }
+                s.acts.rebase(ri, vals, lb, ub, live.cols.iter().copied());
                 out.fixed += 1;
+                // Both boxes back to the new root box: it changed on the live
+                // probe's columns only.
+                for &k in s.log0.cols.iter().chain(&s.log1.cols) {
+                    (s.lb0[k], s.ub0[k], s.lb1[k], s.ub1[k]) = (lb[k], ub[k], lb[k], ub[k]);
+                }
+                s.log0.clear();
+                s.log1.clear();
                 continue;
             }
             (false, false) => {}
         }
-        for k in 0..lb.len() {
-            lb[k] = lb[k].max(s.lb0[k].min(s.lb1[k]));
-            ub[k] = ub[k].min(s.ub0[k].max(s.ub1[k]));
+        // A bound that both values imply; elsewhere one box is the root's there.
+        for &k in &s.log0.cols {
+            if s.log1.marked[k] {
+                lb[k] = lb[k].max(s.lb0[k].min(s.lb1[k]));
+                ub[k] = ub[k].min(s.ub0[k].max(s.ub1[k]));
+            }
         }
+        let both = s.log0.cols.iter().copied().filter(|&k| s.log1.marked[k]);
+        s.acts.rebase(ri, vals, lb, ub, both);
         for p in cp[j]..cp[j + 1] {
             let i = rows[p];
             let sign = match (l[i].is_finite(), u[i].is_finite()) {
@@ -454,8 +647,13 @@ pub(crate) fn probe_binaries(
             if !rmax.is_finite() {
                 continue;
             }
-            out.coefficients += usize::from(cut_coefficient(vals, l, u, i, p, sign, coef, rmax));
+            if cut_coefficient(vals, l, u, i, p, sign, coef, rmax) {
+                out.coefficients += 1;
+                s.acts.rebase_row(ri, vals, lb, ub, i);
+            }
         }
+        restore_logged(&mut s.lb0, &mut s.ub0, lb, ub, &mut s.log0);
+        restore_logged(&mut s.lb1, &mut s.ub1, lb, ub, &mut s.log1);
     }
     out
 }
@@ -480,6 +678,10 @@ pub(crate) fn probe_covers(
 ) -> Option<usize> {
     let Rows { index: ri, vals, l, u } = rows;
     let mut count = 0;
+    s.lb0.copy_from_slice(lb);
+    s.ub0.copy_from_slice(ub);
+    s.log0.clear();
+    s.acts.compute(ri, vals, lb, ub);
     for i in 0..l.len() {
         let sign = match (l[i].is_finite(), u[i].is_finite()) {
             (false, true) => 1.0,
@@ -508,41 +710,61 @@ pub(crate) fn probe_covers(
         if !only_binaries || free < 2 || !(worst > rhs + 1e-9 * rhs.abs().max(1.0)) {
             continue;
         }
-        s.lb1.iter_mut().for_each(|v| *v = f64::INFINITY);
-        s.ub1.iter_mut().for_each(|v| *v = f64::NEG_INFINITY);
-        let mut any = false;
+        // The union of the live cases' boxes can only be tighter than the box on
+        // columns that every live case changed (elsewhere one case leaves the
+        // box's own bounds in the union).
+        let mut live = 0u32;
         for t in ri.row(i) {
             let (a, j) = (sign * vals[ri.pos[t]], ri.col[t]);
             if a == 0.0 || lb[j] == ub[j] {
                 continue;
             }
-            s.lb0.copy_from_slice(lb);
-            s.ub0.copy_from_slice(ub);
             // The good value lowers the row.
             if a > 0.0 { s.ub0[j] = 0.0 } else { s.lb0[j] = 1.0 }
+            s.log0.mark(j);
+            s.acts.moved(ri, vals, j, (lb[j], ub[j]), (s.lb0[j], s.ub0[j]));
             let seed = Seed::Columns(core::slice::from_ref(&j));
-            if matches!(propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed), Propagation::Infeasible) {
-                continue;
+            let probe = ProbeLog { log: &mut s.log0, acts: &mut s.acts };
+            let dead = matches!(
+                propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+                Propagation::Infeasible
+            );
+            s.acts.restore(ri, &s.log0);
+            if !dead {
+                live += 1;
+                for &k in &s.log0.cols {
+                    if s.hits[k] == 0 {
+                        s.hit_cols.push(k);
+                        (s.union_lb[k], s.union_ub[k]) = (s.lb0[k], s.ub0[k]);
+                    } else {
+                        s.union_lb[k] = s.union_lb[k].min(s.lb0[k]);
+                        s.union_ub[k] = s.union_ub[k].max(s.ub0[k]);
+                    }
+                    s.hits[k] += 1;
+                }
             }
-            any = true;
-            for k in 0..lb.len() {
-                s.lb1[k] = s.lb1[k].min(s.lb0[k]);
-                s.ub1[k] = s.ub1[k].max(s.ub0[k]);
-            }
-        }
-        if !any {
-            return None;
+            restore_logged(&mut s.lb0, &mut s.ub0, lb, ub, &mut s.log0);
         }
         let mut tightened = false;
-        for k in 0..lb.len() {
-            if s.lb1[k] > lb[k] {
-                lb[k] = s.lb1[k];
-                tightened = true;
+        for &k in &s.hit_cols {
+            if s.hits[k] == live {
+                let before = (lb[k], ub[k]);
+                lb[k] = lb[k].max(s.union_lb[k]);
+                ub[k] = ub[k].min(s.union_ub[k]);
+                if (lb[k], ub[k]) != before {
+                    tightened = true;
+                    // The next row's cases start from the tightened box.
+                    (s.lb0[k], s.ub0[k]) = (lb[k], ub[k]);
+                    s.log0.mark(k);
+                }
             }
-            if s.ub1[k] < ub[k] {
-                ub[k] = s.ub1[k];
-                tightened = true;
-            }
+            s.hits[k] = 0;
+        }
+        s.hit_cols.clear();
+        s.acts.rebase(ri, vals, lb, ub, s.log0.cols.iter().copied());
+        s.log0.clear();
+        if live == 0 {
+            return None;
         }
         count += usize::from(tightened);
     }
@@ -658,6 +880,82 @@ mod tests {
     /// Whichever binary is 1, the other row holds, so z ≥ 3 always.
     /// A, row bounds l and u, column bounds lb and ub.
     type TestModel = (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+    /// A random model for the probing properties: binaries and bounded or free
+    /// continuous columns, one- and two-sided rows, some big-M-like entries.
+    fn random_model(seed: u64, n: usize, m: usize) -> (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>) {
+        let mut state = seed | 1;
+        let mut unif = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let inf = f64::INFINITY;
+        let is_int: Vec<bool> = (0..n).map(|_| unif() < 0.5).collect();
+        let (mut lb, mut ub) = (vec![0.0; n], vec![1.0; n]);
+        for j in (0..n).filter(|&j| !is_int[j]) {
+            lb[j] = if unif() < 0.2 { -inf } else { -5.0 * unif() };
+            ub[j] = if unif() < 0.2 { inf } else { 5.0 * unif() };
+        }
+        let mut trip = Vec::new();
+        for i in 0..m {
+            for j in 0..n {
+                if unif() < 0.4 {
+                    let a = if unif() < 0.2 { 10.0 } else { 3.0 * unif() } * if unif() < 0.5 { -1.0 } else { 1.0 };
+                    trip.push((i, j, a));
+                }
+            }
+        }
+        let a = csc_from_triplets(m, n, &trip).unwrap();
+        let (mut l, mut u) = (vec![-inf; m], vec![inf; m]);
+        for i in 0..m {
+            let c = 4.0 * unif() - 1.0;
+            match (unif() * 3.0) as usize {
+                0 => u[i] = c,
+                1 => l[i] = c,
+                _ => (l[i], u[i]) = (c - 2.0 * unif(), c),
+            }
+        }
+        (a, l, u, lb, ub, is_int)
+    }
+
+    proptest::proptest! {
+        /// Between probes the scratch boxes are the root box and the logged
+        /// activities are the root box's, summed afresh to round-off: a change
+        /// that a probe did not log, or an activity it did not restore, would carry
+        /// into the next probe.
+        #[test]
+        fn probes_leave_the_root_box_and_its_activities(seed in proptest::prelude::any::<u64>(), n in 2usize..12, m in 1usize..10) {
+            let (a, mut l, mut u, mut lb, mut ub, is_int) = random_model(seed, n, m);
+            let ri = RowIndex::new(&a);
+            let mut vals = a.val().to_vec();
+            let ints: Vec<usize> = (0..n).filter(|&j| is_int[j]).collect();
+            let mut s = ProbeScratch::new(n, m);
+            let check = |s: &ProbeScratch, vals: &[f64], lb: &[f64], ub: &[f64], two: bool| -> Result<(), proptest::test_runner::TestCaseError> {
+                proptest::prop_assert!(s.lb0 == lb && s.ub0 == ub, "box 0 is not the root box");
+                proptest::prop_assert!(!two || (s.lb1 == lb && s.ub1 == ub), "box 1 is not the root box");
+                proptest::prop_assert!(s.log0.cols.is_empty() && s.log1.cols.is_empty() && s.hit_cols.is_empty());
+                proptest::prop_assert!(s.log0.marked.iter().chain(&s.log1.marked).all(|&v| !v) && s.hits.iter().all(|&h| h == 0));
+                for i in 0..m {
+                    let (cur, base, fresh) = (s.acts.cur[i], s.acts.base[i], activity(&ri, vals, i, lb, ub));
+                    proptest::prop_assert!((cur.min_inf, cur.max_inf) == (fresh.min_inf, fresh.max_inf), "row {}: infinite counts", i);
+                    proptest::prop_assert!((cur.min, cur.max) == (base.min, base.max), "row {}: not restored", i);
+                    let tol = 1e-9 * (1.0 + fresh.min.abs().max(fresh.max.abs()));
+                    proptest::prop_assert!((cur.min - fresh.min).abs() <= tol && (cur.max - fresh.max).abs() <= tol, "row {}: {:?} vs {:?}", i, cur, fresh);
+                }
+                Ok(())
+            };
+            let rows = Rows { index: &ri, vals: &vals, l: &l, u: &u };
+            if probe_covers(rows, &mut lb, &mut ub, &is_int, 1e-6, Reach::SeedRows, &mut s).is_some() {
+                check(&s, &vals, &lb, &ub, false)?;
+                let r = probe_binaries(&a, &ri, &mut vals, &mut l, &mut u, &mut lb, &mut ub, &is_int, &ints, 1e-6, Reach::Passes(4), &mut s);
+                if !r.infeasible {
+                    check(&s, &vals, &lb, &ub, true)?;
+                }
+            }
+        }
+    }
 
     fn two_regions() -> TestModel {
         let trip = [(0, 0, -1.0), (0, 1, -10.0), (1, 0, -1.0), (1, 2, -10.0), (2, 1, 1.0), (2, 2, 1.0)];
