@@ -222,3 +222,23 @@ fn a_free_binary_costs_the_root_bound_nothing() {
     assert!(sol.objective.abs() <= 1e-9, "objective {}", sol.objective);
     assert!(sol.stats.root_bound.abs() <= 1e-9, "root bound {}", sol.stats.root_bound);
 }
+
+/// A child that a branching puts into the pool starts from its parent's saved
+/// Gram factor and multipliers while its slot lasts, and otherwise rebuilds the
+/// factor from the parent's working set. Either start must give the same answer as
+/// enumeration; over these trees (strong branching off, so that they branch), some
+/// pooled nodes reuse a factor, and never more than the nodes after the root.
+#[test]
+fn pooled_nodes_reuse_their_parents_factorisation() {
+    let settings = MiqpSettings::builder().reliability(0).rounding(false).diving(false).build().unwrap();
+    let mut reused = 0;
+    for seed in 0..40u64 {
+        let prob = random_miqp(seed, 4, 10, 8);
+        check(seed, 4, 10, 8, settings).unwrap();
+        let mut s = MiqpSolver::new(&prob, settings).unwrap();
+        let sol = s.solve();
+        assert!(sol.stats.node_factors_reused < sol.nodes.max(1), "seed {seed}: {} reused of {} nodes", sol.stats.node_factors_reused, sol.nodes);
+        reused += sol.stats.node_factors_reused;
+    }
+    assert!(reused > 0, "no pooled node started from its parent's factorisation");
+}

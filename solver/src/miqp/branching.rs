@@ -245,6 +245,7 @@ impl MiqpSolver {
         if !self.pool.push(obj, estimate, cur.depth + 1, Some(other), &self.child_lb, &self.child_ub, &self.ws_buf) {
             return None;
         }
+        self.node_factors.save(&self.qp, self.pool.last_seq());
         // The dive child, hot.
         if dive_up {
             self.node_lb[j] = hi_val;

@@ -52,7 +52,8 @@
 //!    off the pool down to a leaf. A dive's child continues hot from its parent's
 //!    working set and Gram factor, which are still in the QP solver; the sibling
 //!    goes into the pool with the parent's working set and starts from it when
-//!    popped. Every node QP carries the cutoff `incumbent − gap`: the dual method's
+//!    popped, with the parent's Gram factor and multipliers too while one of 16
+//!    saved slots still holds them (`NodeFactors`). Every node QP carries the cutoff `incumbent − gap`: the dual method's
 //!    objective only grows, so a node stops as soon as it cannot beat the
 //!    incumbent.
 //! 5. **Branching**: reliability branching. A variable's pseudo-costs (objective gain
@@ -112,7 +113,7 @@ use crate::qp::{QpSolver, WarmState};
 use crate::solution::ActiveBound;
 use crate::{Error, QpProblem, VarKind};
 use incumbent::Source;
-use presolve::{ProbeScratch, Reach, RowIndex, RowQueue};
+use presolve::{ColumnLog, ProbeScratch, Reach, RowActivities, RowIndex, RowQueue};
 use reduce::Elimination;
 pub use result::{MiqpSolution, MiqpStats, MiqpStatus, StartOutcome};
 pub use settings::{DiveOrder, MiqpSettings, MiqpSettingsBuilder};
@@ -160,6 +161,10 @@ const BEST_BOUND_EVERY: u64 = 10;
 /// 100. Same landing times, no collisions, no planner failures. Example 1 has no
 /// such column (its largest diagonal is its median) and does not change.
 const CURVATURE_SPREAD: f64 = 10.0;
+/// Most pooled nodes that keep their parent's factorisation (see `NodeFactors`).
+const NODE_FACTOR_SLOTS: usize = 16;
+/// Memory those slots may take in all (each holds an n × n Gram factor).
+const NODE_FACTOR_BYTES: usize = 16 << 20;
 
 /// How a node's relaxation ended.
 enum NodeQp {
@@ -212,6 +217,10 @@ pub struct MiqpSolver {
     /// from the root's propagated box (where it starts).
     queue: RowQueue,
     seed_cols: Vec<usize>,
+    /// Node propagation's row activities over `prop_lb`/`prop_ub` (base: the
+    /// root's propagated box), and the columns where that box left the root's.
+    node_acts: RowActivities,
+    node_log: ColumnLog,
     /// `prop_lb`/`prop_ub` hold the current node's parent's propagated box (a dive
     /// child): its propagation starts there instead of at the root's.
     prop_from_parent: bool,
@@ -262,6 +271,7 @@ pub struct MiqpSolver {
     ws_buf: Vec<(usize, ActiveBound)>,
     warm_node: WarmState,
     warm_root: WarmState,
+    node_factors: NodeFactors,
     have_root_warm: bool,
     /// The QP's data changed since it was last equilibrated (A or P values).
     rescale_due: bool,
@@ -320,6 +330,8 @@ impl MiqpSolver {
             probe: ProbeScratch::new(n, m),
             queue: RowQueue::new(m),
             seed_cols: Vec::with_capacity(n),
+            node_acts: RowActivities::new(m),
+            node_log: ColumnLog::new(n),
             prop_from_parent: false,
             rel_a: problem.a.val().to_vec(),
             rel_l: problem.l.clone(),
@@ -334,6 +346,7 @@ impl MiqpSolver {
             qcol: Vec::new(),
             warm_node: WarmState::new(&qp),
             warm_root: WarmState::new(&qp),
+            node_factors: NodeFactors::default(),
             qp,
             p_diag: Vec::new(),
             rel_p: Vec::new(),
@@ -415,6 +428,7 @@ impl MiqpSolver {
         self.ws_buf = Vec::with_capacity(nq);
         self.warm_node = WarmState::new(&self.qp);
         self.warm_root = WarmState::new(&self.qp);
+        self.node_factors = NodeFactors::new(&self.qp, nq);
         self.pool = NodePool::new(self.settings.max_open_nodes, self.ints.len(), nq);
     }
 
@@ -627,6 +641,7 @@ impl MiqpSolver {
             self.qp.restore_warm_state(&self.warm_root);
         }
         self.pool.clear();
+        self.node_factors.clear();
         self.picks = 0;
         self.prop_from_parent = false;
         let mut current = Some(Current { depth: 0, bound: f64::NEG_INFINITY, branching: None });
@@ -776,6 +791,57 @@ impl MiqpSolver {
         } else {
             s.abs_gap = f64::INFINITY;
             s.gap = f64::INFINITY;
+        }
+    }
+}
+
+/// The factorisations that pooled nodes left behind: the child that a branching
+/// puts into the pool starts from its parent's working set, and here also from
+/// the parent's Gram factor and multipliers, as long as its slot was not taken
+/// by a later branching (round robin). Rebuilding the factor member by member
+/// had cost 11 % of the experiment's closed loop and 5 % of Example 1's. Sixteen
+/// slots took the six simulated climbs 1.6 % below eight (every climb lower),
+/// four or thirty-two changed the closed loops by round-off only.
+#[derive(Debug, Clone, Default)]
+struct NodeFactors {
+    states: Vec<WarmState>,
+    /// The pool sequence number of the node each slot belongs to (`u64::MAX`: none).
+    owner: Vec<u64>,
+    next: usize,
+}
+
+impl NodeFactors {
+    fn new(qp: &QpSolver, nq: usize) -> Self {
+        let slot_bytes = 8 * nq.max(1) * nq.max(1);
+        let slots = NODE_FACTOR_SLOTS.min(NODE_FACTOR_BYTES / slot_bytes);
+        Self { states: (0..slots).map(|_| WarmState::new(qp)).collect(), owner: vec![u64::MAX; slots], next: 0 }
+    }
+
+    fn clear(&mut self) {
+        self.owner.iter_mut().for_each(|o| *o = u64::MAX);
+        self.next = 0;
+    }
+
+    /// Keep the QP's state for the pooled node `seq`.
+    fn save(&mut self, qp: &QpSolver, seq: u64) {
+        if self.states.is_empty() {
+            return;
+        }
+        let s = self.next;
+        qp.save_warm_state(&mut self.states[s]);
+        self.owner[s] = seq;
+        self.next = (s + 1) % self.states.len();
+    }
+
+    /// Start the QP from node `seq`'s saved state, if it is still there.
+    fn restore(&mut self, qp: &mut QpSolver, seq: u64) -> bool {
+        match self.owner.iter().position(|&o| o == seq) {
+            Some(s) => {
+                qp.restore_warm_state(&self.states[s]);
+                self.owner[s] = u64::MAX;
+                true
+            }
+            None => false,
         }
     }
 }

@@ -203,9 +203,9 @@ pub(crate) fn propagate(
 
 /// What a probe keeps beside its box: the columns it changed, and the rows'
 /// activities over the box, which propagation keeps up to date.
-struct ProbeLog<'a> {
-    log: &'a mut ColumnLog,
-    acts: &'a mut RowActivities,
+pub(crate) struct ProbeLog<'a> {
+    pub(crate) log: &'a mut ColumnLog,
+    pub(crate) acts: &'a mut RowActivities,
 }
 
 /// [`propagate`]; with a probe's log it marks every column whose bounds it
@@ -214,7 +214,7 @@ struct ProbeLog<'a> {
 /// summing each visited row afresh (that sum was half of propagation's
 /// instructions on Example 1's closed loop).
 #[allow(clippy::too_many_arguments)]
-fn propagate_logged(
+pub(crate) fn propagate_logged(
     rows: Rows,
     lb: &mut [f64],
     ub: &mut [f64],
@@ -390,24 +390,24 @@ pub(crate) fn tighten_big_m(
 
 /// The columns whose bounds a probe changed, each listed once, sized at setup.
 #[derive(Debug, Clone)]
-struct ColumnLog {
+pub(crate) struct ColumnLog {
     marked: Vec<bool>,
-    cols: Vec<usize>,
+    pub(crate) cols: Vec<usize>,
 }
 
 impl ColumnLog {
-    fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         Self { marked: vec![false; n], cols: Vec::with_capacity(n) }
     }
 
-    fn mark(&mut self, j: usize) {
+    pub(crate) fn mark(&mut self, j: usize) {
         if !self.marked[j] {
             self.marked[j] = true;
             self.cols.push(j);
         }
     }
 
-    fn clear(&mut self) {
+    pub(crate) fn clear(&mut self) {
         for &j in &self.cols {
             self.marked[j] = false;
         }
@@ -421,17 +421,17 @@ impl ColumnLog {
 /// round-off never carries from one probe to the next. Where the root box or a
 /// coefficient changes, those rows are summed afresh.
 #[derive(Debug, Clone)]
-struct RowActivities {
+pub(crate) struct RowActivities {
     cur: Vec<Activity>,
     base: Vec<Activity>,
 }
 
 impl RowActivities {
-    fn new(m: usize) -> Self {
+    pub(crate) fn new(m: usize) -> Self {
         Self { cur: vec![Activity::default(); m], base: vec![Activity::default(); m] }
     }
 
-    fn compute(&mut self, ri: &RowIndex, vals: &[f64], lb: &[f64], ub: &[f64]) {
+    pub(crate) fn compute(&mut self, ri: &RowIndex, vals: &[f64], lb: &[f64], ub: &[f64]) {
         for i in 0..self.base.len() {
             self.base[i] = activity(ri, vals, i, lb, ub);
         }
@@ -439,7 +439,7 @@ impl RowActivities {
     }
 
     /// Column j's bounds went from `old` to `new` in the probe's box.
-    fn moved(&mut self, ri: &RowIndex, vals: &[f64], j: usize, old: (f64, f64), new: (f64, f64)) {
+    pub(crate) fn moved(&mut self, ri: &RowIndex, vals: &[f64], j: usize, old: (f64, f64), new: (f64, f64)) {
         for p in ri.col_start[j]..ri.col_start[j + 1] {
             let a = vals[p];
             if a != 0.0 {
@@ -449,7 +449,7 @@ impl RowActivities {
     }
 
     /// The probe is over: its rows back to the root box.
-    fn restore(&mut self, ri: &RowIndex, log: &ColumnLog) {
+    pub(crate) fn restore(&mut self, ri: &RowIndex, log: &ColumnLog) {
         for &k in &log.cols {
             for &r in ri.rows_of(k) {
                 self.cur[r] = self.base[r];

@@ -1,7 +1,7 @@
 //! The relaxation: presolve on the original data, the reduced and regularised QP it
 //! becomes, node propagation, and node QP solves with the cutoff.
 
-use super::presolve::{self, Propagation, Reach, Rows, Seed};
+use super::presolve::{self, ProbeLog, Propagation, Reach, Rows, Seed};
 use super::reduce::Elimination;
 use super::tree::Pick;
 use super::{Current, MiqpSolver, NodeQp, BEST_BOUND_EVERY, COVER_PROBE_REACH, NODE_PROPAGATION_PASSES, NODE_QP_ITER_PER_ROW, PROBING_PASSES, PROPAGATION_PASSES};
@@ -32,6 +32,7 @@ impl MiqpSolver {
         if !self.settings.presolve {
             self.root_prop_lb.copy_from_slice(&self.root_lb);
             self.root_prop_ub.copy_from_slice(&self.root_ub);
+            self.start_node_propagation();
             return true;
         }
         self.prop_lb.copy_from_slice(&self.root_lb);
@@ -78,7 +79,17 @@ impl MiqpSolver {
             self.root_lb[j] = self.prop_lb[j];
             self.root_ub[j] = self.prop_ub[j];
         }
+        self.start_node_propagation();
         true
+    }
+
+    /// Node propagation starts from the root's propagated box, with its rows'
+    /// activities summed once here.
+    fn start_node_propagation(&mut self) {
+        self.prop_lb.copy_from_slice(&self.root_prop_lb);
+        self.prop_ub.copy_from_slice(&self.root_prop_ub);
+        self.node_log.clear();
+        self.node_acts.compute(&self.rows, &self.rel_a, &self.prop_lb, &self.prop_ub);
     }
 
     /// Cover probing, then probing on each free binary (which starts from the box
@@ -295,21 +306,30 @@ impl MiqpSolver {
     /// into `prop_lb` / `prop_ub`. A dive child starts from its parent's propagated
     /// box (its own box lies inside it), any other node from the root's; only the
     /// rows of the integers whose bounds differ from that start are visited first.
+    /// The box and its activities go back to the root's on the columns logged
+    /// since it was left (its activities exactly, so that round-off never
+    /// carries from one node to the next); a dive child keeps its parent's.
     fn propagate_from_node(&mut self, passes: usize) -> Propagation {
         if !self.prop_from_parent {
-            self.prop_lb.copy_from_slice(&self.root_prop_lb);
-            self.prop_ub.copy_from_slice(&self.root_prop_ub);
+            self.node_acts.restore(&self.rows, &self.node_log);
+            for &k in &self.node_log.cols {
+                self.prop_lb[k] = self.root_prop_lb[k];
+                self.prop_ub[k] = self.root_prop_ub[k];
+            }
+            self.node_log.clear();
         }
         self.seed_cols.clear();
         for (k, &j) in self.ints.iter().enumerate() {
             let (lo, hi) = (self.node_lb[self.qcol[k]], self.node_ub[self.qcol[k]]);
             if lo != self.prop_lb[j] || hi != self.prop_ub[j] {
+                self.node_acts.moved(&self.rows, &self.rel_a, j, (self.prop_lb[j], self.prop_ub[j]), (lo, hi));
+                self.node_log.mark(j);
                 self.prop_lb[j] = lo;
                 self.prop_ub[j] = hi;
                 self.seed_cols.push(j);
             }
         }
-        presolve::propagate(
+        let r = presolve::propagate_logged(
             Rows { index: &self.rows, vals: &self.rel_a, l: &self.rel_l, u: &self.rel_u },
             &mut self.prop_lb,
             &mut self.prop_ub,
@@ -318,7 +338,14 @@ impl MiqpSolver {
             Reach::Passes(passes),
             &mut self.queue,
             Seed::Columns(&self.seed_cols),
-        )
+            Some(ProbeLog { log: &mut self.node_log, acts: &mut self.node_acts }),
+        );
+        if matches!(r, Propagation::Infeasible) {
+            // Its last change did not reach the activities: the next node
+            // restores the root's box.
+            self.prop_from_parent = false;
+        }
+        r
     }
 
     /// The incumbent's objective less the gap tolerance (+inf without one): a node
@@ -492,7 +519,9 @@ impl MiqpSolver {
             if self.qp.update_bounds(None, None, Some(&self.node_lb), Some(&self.node_ub)).is_err() {
                 continue;
             }
-            if self.qp.set_working_set(&self.ws_buf).is_err() {
+            if self.node_factors.restore(&mut self.qp, meta.seq) {
+                self.sol.stats.node_factors_reused += 1;
+            } else if self.qp.set_working_set(&self.ws_buf).is_err() {
                 self.qp.reset_warm_start();
             }
             return Some(Current { depth: meta.depth, bound: meta.bound, branching: meta.branching });

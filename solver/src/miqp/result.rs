@@ -91,6 +91,9 @@ pub struct MiqpStats {
     pub strong_fixings: usize,
     /// Node QPs stopped early by the dual bound.
     pub cutoffs: usize,
+    /// Pooled nodes that started from their parent's saved factorisation (the
+    /// others rebuild it from the parent's working set).
+    pub node_factors_reused: usize,
     /// Incumbents found, by source.
     pub incumbents_start: usize,
     pub incumbents_rounding: usize,

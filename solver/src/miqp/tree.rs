@@ -162,6 +162,11 @@ impl NodePool {
         true
     }
 
+    /// The sequence number of the node pushed last.
+    pub(crate) fn last_seq(&self) -> u64 {
+        self.seq
+    }
+
     /// Remove the node that `pick` names.
     pub(crate) fn pop(&mut self, pick: Pick) -> Option<usize> {
         if self.heap.is_empty() {

@@ -213,6 +213,7 @@ fn run_miqp(a: &SolveArgs, model: &mps::MpsModel, qp: Settings) -> Result<ExitCo
                 "strong_probes": st.strong_probes,
                 "strong_fixings": st.strong_fixings,
                 "cutoffs": st.cutoffs,
+                "node_factors_reused": st.node_factors_reused,
                 "incumbents_start": st.incumbents_start,
                 "incumbents_rounding": st.incumbents_rounding,
                 "incumbents_diving": st.incumbents_diving,
