@@ -528,6 +528,7 @@ impl QpSolver {
     /// definite: the proximal rounds move every column.
     fn factorize(&mut self) -> Result<(), Error> {
         self.refactor_due = false;
+        self.factor_gen += 1;
         if self.n == 0 {
             return Ok(());
         }
@@ -1132,6 +1133,7 @@ impl QpSolver {
         self.a.gather_values(self.orig.a.val());
         self.a.scale(&self.scaling.e, &self.scaling.d);
         // H depends on P alone: only the Gram factor of the working set changes.
+        self.factor_gen += 1;
         self.rebuild_gram();
         Ok(())
     }
@@ -1147,10 +1149,14 @@ impl QpSolver {
         Ok(())
     }
 
-    /// Refactor the working set's Gram matrix from scratch (after a data change).
+    /// Refactor the working set's Gram matrix from scratch: after a data change
+    /// (whose caller moves `factor_gen` on), or when an update spoilt the factor.
+    /// The factors that warm states saved stay valid in the second case: a
+    /// spoilt factor is never saved (see `save_warm_state`), and bumping the
+    /// generation there had made every later restore of a branch-and-bound tree
+    /// rebuild its factor member by member.
     fn rebuild_gram(&mut self) {
         self.regram_due = false;
-        self.factor_gen += 1;
         let ws = &mut self.ws;
         // Rows act on the free columns only: no more of them can be independent.
         ws.gram.set_rank(self.n - self.frozen_cols.len());
@@ -2423,6 +2429,37 @@ mod tests {
         let p = csc_from_triplets(2, 2, &[(0, 0, 1.0), (1, 1, 1.0)]).unwrap();
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
         QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![l], vec![f64::INFINITY], vec![x0_lb, 0.0], vec![1.0, 1.0]).unwrap()
+    }
+
+    /// Freezing x2 leaves rows x0 + x1 ≥ 1.2 and x0 + x1 + x2 ≥ 1.5, both in the
+    /// working set, equal on the free columns: the Gram factor's update fails and
+    /// the next solve rebuilds it. H⁻¹ and A did not change, so a state saved
+    /// before stays restorable as it is (the same generation), and restored, it
+    /// solves the first problem again.
+    #[test]
+    fn a_rebuilt_gram_keeps_saved_states_valid() {
+        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1.0)]).unwrap();
+        let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
+        let inf = f64::INFINITY;
+        let prob = QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap();
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        s.hold_fixed_uncoupled_columns(true);
+        let first = s.solve().clone();
+        assert_eq!(first.status, Status::Optimal);
+        assert!((first.objective - 0.405).abs() < 1e-12, "objective {}", first.objective);
+        assert_eq!(first.working_set.len(), 2);
+        let mut st = WarmState::new(&s);
+        s.save_warm_state(&mut st);
+        s.update_bounds(None, None, Some(&[-inf, -inf, 0.3]), Some(&[inf, inf, 0.3])).unwrap();
+        assert!(s.regram_due, "the update should have spoilt the factor");
+        assert_eq!(s.solve().status, Status::Optimal);
+        assert!(!s.regram_due);
+        assert_eq!(st.gen, s.factor_gen, "the rebuild made the saved state stale");
+        s.update_bounds(None, None, Some(&prob.lb), Some(&prob.ub)).unwrap();
+        s.restore_warm_state(&st);
+        let again = s.solve();
+        assert_eq!(again.status, Status::Optimal);
+        assert!((again.objective - first.objective).abs() < 1e-12);
     }
 
     #[test]
