@@ -167,10 +167,11 @@ impl Gram {
     }
 
     /// G += σ v vᵀ (v has length k and is overwritten), by the recurrence of
-    /// `remove` ([`c1_update`]). For σ < 0 the result may not be definite: false
-    /// when a pivot falls to `eps_pivot` of what it was, and the factor is then
-    /// spoilt (the caller refactors from scratch).
-    pub(crate) fn rank_one_update(&mut self, v: &mut [f64], sigma: f64, eps_pivot: f64) -> bool {
+    /// `remove` ([`c1_update`]). For σ < 0 the result may not be definite: an
+    /// error when a pivot falls to `eps_pivot` of what it was, naming that row
+    /// (dependent on the rows before it after the update), and the factor is
+    /// then spoilt.
+    pub(crate) fn rank_one_update_at(&mut self, v: &mut [f64], sigma: f64, eps_pivot: f64) -> Result<(), usize> {
         let k = self.k;
         c1_update(&mut self.l, &mut self.d[..k], self.cap, 0, &mut v[..k], sigma, Some(eps_pivot))
     }
@@ -188,7 +189,7 @@ impl Gram {
             self.tmp[i] = self.l[(p + 1 + i) * cap + p];
         }
         let sigma = self.d[p];
-        c1_update(&mut self.l, &mut self.d[..k], cap, p + 1, &mut self.tmp[..t], sigma, None);
+        let _ = c1_update(&mut self.l, &mut self.d[..k], cap, p + 1, &mut self.tmp[..t], sigma, None);
         // Shift: drop row p and column p. Row i + 1 moves up to row i, its columns
         // before p in place and those after p one to the left.
         for i in p..k - 1 {
@@ -208,7 +209,7 @@ impl Gram {
 /// was (the factor is then spoilt); zero entries of `v` change nothing and are
 /// skipped.
 #[inline]
-fn c1_update(l: &mut [f64], d: &mut [f64], cap: usize, start: usize, v: &mut [f64], sigma: f64, eps_pivot: Option<f64>) -> bool {
+fn c1_update(l: &mut [f64], d: &mut [f64], cap: usize, start: usize, v: &mut [f64], sigma: f64, eps_pivot: Option<f64>) -> Result<(), usize> {
     let t = v.len();
     let mut alpha = sigma;
     for j in 0..t {
@@ -220,7 +221,7 @@ fn c1_update(l: &mut [f64], d: &mut [f64], cap: usize, start: usize, v: &mut [f6
         let dj = d[jj];
         let dn = dj + alpha * pj * pj;
         if eps_pivot.is_some_and(|eps| !(dn > eps * dj)) {
-            return false;
+            return Err(j);
         }
         let beta = pj * alpha / dn;
         alpha = dj * alpha / dn;
@@ -231,7 +232,7 @@ fn c1_update(l: &mut [f64], d: &mut [f64], cap: usize, start: usize, v: &mut [f6
             l[ii * cap + jj] += beta * v[i];
         }
     }
-    true
+    Ok(())
 }
 
 /// Dot product with eight partial sums: the compiler may not reorder one float
@@ -342,16 +343,16 @@ mod tests {
         let mut gram = Gram::new(4);
         add_all(&mut gram, &rows);
         let mut v: Vec<f64> = rows.iter().map(|r| r[3]).collect();
-        assert!(gram.rank_one_update(&mut v, -1.0, 1e-12));
+        assert!(gram.rank_one_update_at(&mut v, -1.0, 1e-12).is_ok());
         check_solve(&gram, &gram_of(&cut));
         let mut v: Vec<f64> = rows.iter().map(|r| r[3]).collect();
-        assert!(gram.rank_one_update(&mut v, 1.0, 1e-12));
+        assert!(gram.rank_one_update_at(&mut v, 1.0, 1e-12).is_ok());
         check_solve(&gram, &gram_of(&rows));
         let only = vec![vec![0.0, 0.0, 0.0, 2.0], vec![1.0, 0.0, 0.0, 1.0]];
         let mut gram = Gram::new(4);
         add_all(&mut gram, &only);
         let mut v = vec![2.0, 1.0];
-        assert!(!gram.rank_one_update(&mut v, -1.0, 1e-12));
+        assert_eq!(gram.rank_one_update_at(&mut v, -1.0, 1e-12), Err(0));
     }
 
     #[test]

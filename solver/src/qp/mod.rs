@@ -224,6 +224,8 @@ impl WarmState {
 #[derive(Debug, Clone)]
 struct Workspace {
     gram: Gram,
+    /// The factor before a rank-one update that may fail (`working_set_follows`).
+    gram_backup: Gram,
     /// Working set: constraint ids, sides, multipliers, shifted right-hand sides.
     w: Vec<usize>,
     side: Vec<Side2>,
@@ -302,6 +304,9 @@ const REFINE_TARGET: f64 = 1e-10;
 const FARKAS_GAP: f64 = 1e-5;
 /// See the cycling guard in `inner`.
 const MAX_ADDS_PER_CALL: u16 = 8;
+/// Members that freezing one column may drop as dependent before the working
+/// set's factor is rebuilt instead (see `working_set_follows`).
+const MAX_DEPENDENT_DROPS: usize = 4;
 /// How `eps_prox` is raised when the proximal rounds settle on a point that
 /// violates a row set aside, and the largest factor.
 const PROX_BOOST_STEP: f64 = 100.0;
@@ -312,6 +317,7 @@ impl Workspace {
         let cap = n;
         Self {
             gram: Gram::new(cap),
+            gram_backup: Gram::new(cap),
             w: Vec::with_capacity(cap),
             side: Vec::with_capacity(cap),
             mu: Vec::with_capacity(cap),
@@ -792,17 +798,36 @@ impl QpSolver {
             return;
         }
         let m = self.m;
-        let k = self.ws.w.len();
         let mut any = false;
-        for t in 0..k {
+        for t in 0..self.ws.w.len() {
             let i = self.ws.w[t];
             let v = if i < m { self.a.coeff(i, j) } else { 0.0 };
-            self.ws.mu_star[t] = v;
+            self.ws.alpha[t] = v;
             any |= v != 0.0;
         }
-        if any && !self.ws.gram.rank_one_update(&mut self.ws.mu_star[..k], sigma, self.settings.eps_pivot) {
-            self.regram_due = true;
+        if !any {
+            return;
         }
+        // Freezing can leave a member dependent on the ones before it (on the free
+        // columns): the update then fails at its pivot. That member leaves, as a
+        // rebuild would drop it, and the update is redone on the factor from
+        // before (rebuilding member by member had cost 4.8 % of Example 1's closed
+        // loop). Thawing only raises pivots.
+        self.ws.gram_backup.copy_from(&self.ws.gram);
+        for _ in 0..MAX_DEPENDENT_DROPS {
+            let k = self.ws.w.len();
+            self.ws.mu_star[..k].copy_from_slice(&self.ws.alpha[..k]);
+            match self.ws.gram.rank_one_update_at(&mut self.ws.mu_star[..k], sigma, self.settings.eps_pivot) {
+                Ok(()) => return,
+                Err(p) => {
+                    self.ws.gram.copy_from(&self.ws.gram_backup);
+                    self.ws.remove_at(p);
+                    self.ws.alpha.copy_within(p + 1..k, p);
+                    self.ws.gram_backup.copy_from(&self.ws.gram);
+                }
+            }
+        }
+        self.regram_due = true;
     }
 
     /// After columns froze or thawed: the list, and the factor's rank.
@@ -1202,6 +1227,11 @@ impl QpSolver {
         }
         if self.settings.cold_retry && self.sol.status == Status::NumericalError {
             self.retry_with_fixed_columns_frozen(clock, t0, iters);
+        }
+        if self.sol.status == Status::PrimalInfeasible {
+            // The multipliers ran off along a Farkas ray, and x with them: no
+            // start for the next problem.
+            self.reset_warm_start();
         }
         if self.prox_boost != 1.0 {
             // The next solve starts from the configured ε again.
@@ -2431,35 +2461,60 @@ mod tests {
         QpProblem::new(p, vec![0.0; 2], 0.0, a, vec![l], vec![f64::INFINITY], vec![x0_lb, 0.0], vec![1.0, 1.0]).unwrap()
     }
 
-    /// Freezing x2 leaves rows x0 + x1 ≥ 1.2 and x0 + x1 + x2 ≥ 1.5, both in the
-    /// working set, equal on the free columns: the Gram factor's update fails and
-    /// the next solve rebuilds it. H⁻¹ and A did not change, so a state saved
-    /// before stays restorable as it is (the same generation), and restored, it
-    /// solves the first problem again.
-    #[test]
-    fn a_rebuilt_gram_keeps_saved_states_valid() {
+    /// min ½‖x‖² over x0 + x1 ≥ 1.2 and x0 + x1 + x2 ≥ 1.5: both rows active at
+    /// x = (0.6, 0.6, 0.3), objective 0.405.
+    fn two_rows_through_x0_x1() -> QpProblem {
         let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1.0)]).unwrap();
         let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
         let inf = f64::INFINITY;
-        let prob = QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap();
+        QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap()
+    }
+
+    /// A rebuild of a spoilt factor changes neither H⁻¹ nor A, so a state saved
+    /// before stays restorable as it is (the same generation), and restored, it
+    /// solves the problem again.
+    #[test]
+    fn a_rebuilt_gram_keeps_saved_states_valid() {
+        let prob = two_rows_through_x0_x1();
         let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
-        s.hold_fixed_uncoupled_columns(true);
         let first = s.solve().clone();
         assert_eq!(first.status, Status::Optimal);
         assert!((first.objective - 0.405).abs() < 1e-12, "objective {}", first.objective);
         assert_eq!(first.working_set.len(), 2);
         let mut st = WarmState::new(&s);
         s.save_warm_state(&mut st);
-        s.update_bounds(None, None, Some(&[-inf, -inf, 0.3]), Some(&[inf, inf, 0.3])).unwrap();
-        assert!(s.regram_due, "the update should have spoilt the factor");
+        s.regram_due = true;
         assert_eq!(s.solve().status, Status::Optimal);
         assert!(!s.regram_due);
         assert_eq!(st.gen, s.factor_gen, "the rebuild made the saved state stale");
-        s.update_bounds(None, None, Some(&prob.lb), Some(&prob.ub)).unwrap();
         s.restore_warm_state(&st);
         let again = s.solve();
         assert_eq!(again.status, Status::Optimal);
         assert!((again.objective - first.objective).abs() < 1e-12);
+    }
+
+    /// Frozen at 0.5, x2 leaves the two rows equal on the free columns: the
+    /// factor's update fails at the second member (row 0; row 1 was added first),
+    /// which leaves the working set instead of the whole factor being rebuilt.
+    /// The next solve takes row 0 back and agrees with a cold solve of the fixed
+    /// problem (x0 = x1 = 0.6, objective 0.485).
+    #[test]
+    fn freezing_a_column_drops_the_member_it_leaves_dependent() {
+        let prob = two_rows_through_x0_x1();
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        s.hold_fixed_uncoupled_columns(true);
+        assert_eq!(s.solve().working_set.len(), 2);
+        let inf = f64::INFINITY;
+        let (lb, ub) = ([-inf, -inf, 0.5], [inf, inf, 0.5]);
+        s.update_bounds(None, None, Some(&lb), Some(&ub)).unwrap();
+        assert!(!s.regram_due, "the factor was left for a rebuild");
+        assert_eq!((s.ws.w.len(), s.ws.w[0]), (1, 1), "the dependent row is still a member");
+        let warm = s.solve().clone();
+        let mut fixed = prob.clone();
+        (fixed.lb, fixed.ub) = (lb.to_vec(), ub.to_vec());
+        let cold = QpSolver::new(&fixed, Settings::default()).unwrap().solve().clone();
+        assert_eq!((warm.status, cold.status), (Status::Optimal, Status::Optimal));
+        assert!((warm.objective - 0.485).abs() < 1e-12 && (cold.objective - 0.485).abs() < 1e-12, "warm {} cold {}", warm.objective, cold.objective);
     }
 
     #[test]
