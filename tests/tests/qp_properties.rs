@@ -410,6 +410,46 @@ fn a_cold_solve_whose_ray_stalls_is_retried_with_the_fixed_columns_frozen() {
     }
 }
 
+/// A draw of `planted_semidefinite` and `semidefinite_without_polish` (stop 24's
+/// random local runs; the code before that stop fails it the same way): rank 3 of
+/// 11, and on the settled working set a direction of curvature 1e-4 of ε. Each
+/// proximal round stepped 1 − 1.3e-4 times as far as the last, and 5 000 rounds
+/// ended in `max_iterations` with the face solve blocked every time. With the
+/// centre moved ahead (`extrapolate_centre`) it takes 22 rounds, polished or not.
+#[test]
+fn proximal_rounds_that_crawl_move_their_centre_ahead() {
+    let seed = 15628946383748619629;
+    let pl = planted::feasible(seed, 11, 6, 3);
+    for polish in [true, false] {
+        let mut s = QpSolver::new(&pl.problem, Settings::builder().polish(polish).build().unwrap()).unwrap();
+        let sol = s.solve().clone();
+        assert_eq!(sol.status, Status::Optimal, "polish {polish}");
+        kkt_ok(&sol, 1e-8).unwrap();
+        assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "polish {polish}: {} vs {}", sol.objective, pl.objective);
+        assert!(s.last_prox_rounds() <= 100, "polish {polish}: {} rounds", s.last_prox_rounds());
+    }
+}
+
+/// A draw of `planted_semidefinite` (stop 24's random local runs; the code before
+/// that stop fails it the same way): an LP (P = 0, n 12, m 20) whose proximal
+/// rounds end at a degenerate vertex. After the centre moves ahead to the first
+/// blocking row (`extrapolate_centre`), the rounds alternate between two working
+/// sets that differ in one row, each setting a row aside that the point then
+/// violates by 2–5 tolerances, with dual residuals of 2.4e-8 and 1.7e-8 against a
+/// tolerance of 9e-10: the iteration limit (5 000 rounds), at an objective 2e-12
+/// from the planted one. Not a wrong answer, but none. The test fails once the
+/// rounds converge: then remove it, and put the draw into the regression file.
+#[test]
+fn known_failure_an_lp_whose_proximal_rounds_alternate_at_a_degenerate_vertex() {
+    let seed = 491629428493475716;
+    let pl = planted::feasible(seed, 12, 20, 0);
+    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    let sol = s.solve().clone();
+    assert_eq!(sol.status, Status::MaxIterations, "the rounds converge now: remove this known failure");
+    assert!((sol.objective - pl.objective).abs() <= 1e-9 * (1.0 + pl.objective.abs()));
+    println!("KNOWN FAILURE planted-semidefinite seed {seed}: an LP whose proximal rounds alternate at a degenerate vertex ends in {} after {} rounds", sol.status, s.last_prox_rounds());
+}
+
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,
 /// m 9): 10 columns frozen, so at most 9 members can be independent. Rounding left
 /// a 10th member a relative pivot of 1e-8, above `eps_pivot`; the multipliers grew

@@ -281,6 +281,10 @@ struct Workspace {
     refine_mu: Vec<f64>,
     refine_x: Vec<f64>,
     /// Projected-CG vectors.
+    /// The proximal rounds' last two steps x − x_k (`extrapolate_centre`).
+    prox_step: Vec<f64>,
+    prox_step_prev: Vec<f64>,
+    have_prox_step: bool,
     cg_r: Vec<f64>,
     cg_g: Vec<f64>,
     cg_d: Vec<f64>,
@@ -307,6 +311,10 @@ const MAX_ADDS_PER_CALL: u16 = 8;
 /// Members that freezing one column may drop as dependent before the working
 /// set's factor is rebuilt instead (see `working_set_follows`).
 const MAX_DEPENDENT_DROPS: usize = 4;
+/// Rounds on one working set before `extrapolate_centre` looks at their steps,
+/// and the most steps it moves the centre ahead.
+const PROX_STALL_ROUNDS: usize = 20;
+const PROX_EXTRAPOLATION_MAX: f64 = 1e4;
 /// How `eps_prox` is raised when the proximal rounds settle on a point that
 /// violates a row set aside, and the largest factor.
 const PROX_BOOST_STEP: f64 = 100.0;
@@ -352,6 +360,9 @@ impl Workspace {
             bland_from_start: false,
             refine_mu: vec![0.0; cap],
             refine_x: vec![0.0; n],
+            prox_step: vec![0.0; n],
+            prox_step_prev: vec![0.0; n],
+            have_prox_step: false,
             cg_r: vec![0.0; n],
             cg_g: vec![0.0; n],
             cg_d: vec![0.0; n],
@@ -1294,6 +1305,9 @@ impl QpSolver {
         let prox = self.eps > 0.0;
         let rounds = if prox { self.settings.max_prox_iter } else { 1 };
         let mut prev_step = f64::INFINITY;
+        // Rounds in a row that left the working set as it was.
+        let mut stalled = 0usize;
+        self.ws.have_prox_step = false;
         self.pin_fixed_columns();
         for round in 0..rounds {
             // f = q̄ − ε x_k; w0 = H⁻¹ f; b̂ for the working set.
@@ -1402,9 +1416,53 @@ impl QpSolver {
                 return (Status::DualInfeasible, iters);
             }
             prev_step = step;
+            stalled = if self.ws.changes == changes_before { stalled + 1 } else { 0 };
+            if self.extrapolate_centre(stalled) {
+                stalled = 0;
+                continue;
+            }
             self.ws.xk.copy_from_slice(&self.ws.x);
         }
         (Status::MaxIterations, iters)
+    }
+
+    /// Move the next round's centre ahead when the rounds crawl: on a settled
+    /// working set (`stalled` rounds without a change) a direction of tiny
+    /// curvature makes each round step like the last, shrunk by a factor ρ just
+    /// below 1 (or not at all where the face is flat). The rounds would need
+    /// about 1/(1 − ρ) of them: 5 000 were not enough for seed
+    /// 15628946383748619629 of `planted_semidefinite` (ρ = 1 − 1.3e-4) nor for
+    /// the LP of seed 491629428493475716 (ρ = 1). The centre goes to where the
+    /// steps sum up to, ρ/(1 − ρ) steps further (at most
+    /// `PROX_EXTRAPOLATION_MAX`), and no further than the first constraint
+    /// outside the working set. Any centre is sound: the rounds converge from
+    /// there. Whether the centre moved (x_k is set then).
+    fn extrapolate_centre(&mut self, stalled: usize) -> bool {
+        let n = self.n;
+        for j in 0..n {
+            self.ws.prox_step[j] = self.ws.x[j] - self.ws.xk[j];
+        }
+        let mut moved = false;
+        if stalled >= PROX_STALL_ROUNDS && self.ws.have_prox_step {
+            let (d, e) = (&self.ws.prox_step, &self.ws.prox_step_prev);
+            let (dd, ee, de) = (dot(d, d), dot(e, e), dot(d, e));
+            let rho = de / ee;
+            if de > 0.0 && de * de > 0.999 * 0.999 * dd * ee && rho > 0.5 {
+                let ahead = if rho < 1.0 { rho / (1.0 - rho) } else { f64::INFINITY };
+                self.ws.cg_x.copy_from_slice(&self.ws.x);
+                self.ws.cg_d.copy_from_slice(&self.ws.prox_step);
+                let t = ahead.min(PROX_EXTRAPOLATION_MAX).min(self.ratio_test());
+                if t > 1.0 {
+                    for j in 0..n {
+                        self.ws.xk[j] = self.ws.x[j] + t * self.ws.prox_step[j];
+                    }
+                    moved = true;
+                }
+            }
+        }
+        self.ws.have_prox_step = !moved;
+        core::mem::swap(&mut self.ws.prox_step, &mut self.ws.prox_step_prev);
+        moved
     }
 
     /// Put every fixed column's bound (lb = ub) into the working set before the
