@@ -430,24 +430,50 @@ fn proximal_rounds_that_crawl_move_their_centre_ahead() {
     }
 }
 
-/// A draw of `planted_semidefinite` (stop 24's random local runs; the code before
-/// that stop fails it the same way): an LP (P = 0, n 12, m 20) whose proximal
-/// rounds end at a degenerate vertex. After the centre moves ahead to the first
-/// blocking row (`extrapolate_centre`), the rounds alternate between two working
-/// sets that differ in one row, each setting a row aside that the point then
-/// violates by 2–5 tolerances, with dual residuals of 2.4e-8 and 1.7e-8 against a
-/// tolerance of 9e-10: the iteration limit (5 000 rounds), at an objective 2e-12
-/// from the planted one. Not a wrong answer, but none. The test fails once the
-/// rounds converge: then remove it, and put the draw into the regression file.
+/// Two LP draws of `planted_semidefinite` (P = 0; stop 24's random local runs, and
+/// the code before that stop fails both the same way) whose proximal rounds end
+/// at the iteration limit (5 000 rounds) near a degenerate vertex, at objectives
+/// 2e-12 and 9e-10 (relative) from the planted ones. On the first, examined: after
+/// the centre moves ahead to the first blocking row (`extrapolate_centre`), the
+/// rounds alternate between two working sets that differ in one row, each setting
+/// a row aside that the point then violates by 2–5 tolerances, with dual
+/// residuals of 2.4e-8 and 1.7e-8 against a tolerance of 9e-10. Not a wrong
+/// answer, but none. The test fails once a draw converges: then take it out of
+/// the list and put it into the regression file.
 #[test]
-fn known_failure_an_lp_whose_proximal_rounds_alternate_at_a_degenerate_vertex() {
-    let seed = 491629428493475716;
-    let pl = planted::feasible(seed, 12, 20, 0);
+fn known_failure_lps_whose_proximal_rounds_do_not_settle_at_a_degenerate_vertex() {
+    for (seed, n, m) in [(491629428493475716, 12, 20), (16929485466084391543, 18, 24)] {
+        let pl = planted::feasible(seed, n, m, 0);
+        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+        let sol = s.solve().clone();
+        assert_eq!(sol.status, Status::MaxIterations, "seed {seed} converges now: remove it from this known failure");
+        assert!((sol.objective - pl.objective).abs() <= 1e-8 * (1.0 + pl.objective.abs()), "seed {seed}");
+        println!("KNOWN FAILURE planted-semidefinite seed {seed}: an LP whose proximal rounds do not settle ends in {} after {} rounds", sol.status, s.last_prox_rounds());
+    }
+}
+
+/// A draw of `warm_start_after_bound_update` (stop 24's random local runs; the
+/// code before that stop fails it the same way): with the rows shifted by −0.04
+/// the problem is infeasible, and the hot restart proves it, but a cold solve's
+/// multipliers diverge to 1.6e14 without a certificate and it ends in
+/// `numerical_error` after its retries (no column is fixed, so freezing has
+/// nothing to take out). Not a wrong answer, but none. The test fails once the
+/// cold solve decides: then remove it, and put the draw into the regression file.
+#[test]
+fn known_failure_a_cold_solve_whose_ray_diverges_is_undecided() {
+    let (seed, n, m, shift) = (7257980555029021361, 6, 11, -0.04041368853621128);
+    let pl = planted::feasible(seed, n, m, n);
     let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
-    let sol = s.solve().clone();
-    assert_eq!(sol.status, Status::MaxIterations, "the rounds converge now: remove this known failure");
-    assert!((sol.objective - pl.objective).abs() <= 1e-9 * (1.0 + pl.objective.abs()));
-    println!("KNOWN FAILURE planted-semidefinite seed {seed}: an LP whose proximal rounds alternate at a degenerate vertex ends in {} after {} rounds", sol.status, s.last_prox_rounds());
+    assert_eq!(s.solve().status, Status::Optimal);
+    let l: Vec<f64> = pl.problem.l.iter().map(|v| v + shift).collect();
+    let u: Vec<f64> = pl.problem.u.iter().map(|v| v + shift).collect();
+    s.update_bounds(Some(&l), Some(&u), None, None).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+    let mut changed = pl.problem.clone();
+    (changed.l, changed.u) = (l, u);
+    let status = QpSolver::new(&changed, Settings::default()).unwrap().solve().status;
+    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
+    println!("KNOWN FAILURE bound-update seed {seed}: the cold solve of an infeasible problem ends in {status} (the hot restart proves infeasibility)");
 }
 
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,

@@ -285,6 +285,8 @@ struct Workspace {
     prox_step: Vec<f64>,
     prox_step_prev: Vec<f64>,
     have_prox_step: bool,
+    /// Times the centre moved ahead in this attempt.
+    prox_jumps: usize,
     cg_r: Vec<f64>,
     cg_g: Vec<f64>,
     cg_d: Vec<f64>,
@@ -312,9 +314,16 @@ const MAX_ADDS_PER_CALL: u16 = 8;
 /// set's factor is rebuilt instead (see `working_set_follows`).
 const MAX_DEPENDENT_DROPS: usize = 4;
 /// Rounds on one working set before `extrapolate_centre` looks at their steps,
-/// and the most steps it moves the centre ahead.
+/// and the most steps it moves the centre ahead at once.
 const PROX_STALL_ROUNDS: usize = 20;
 const PROX_EXTRAPOLATION_MAX: f64 = 1e4;
+/// The most times one attempt moves its centre ahead: a jump sets off fast
+/// transients that look like the next crawl, and on an unbounded problem jumping
+/// on and on kept the rounds from settling into the ray that proves it (seed
+/// 4225756458983788276 of `unbounded_detected`). Measured on the QP sets: 2 lost
+/// most of what jumping gains (QBEACONF 1 718 iterations instead of 390, QBORE3D
+/// 3 769 instead of 702), 8 only part of it on QSHARE1B (2 499 instead of 910).
+const PROX_JUMPS_PER_SOLVE: usize = 8;
 /// How `eps_prox` is raised when the proximal rounds settle on a point that
 /// violates a row set aside, and the largest factor.
 const PROX_BOOST_STEP: f64 = 100.0;
@@ -363,6 +372,7 @@ impl Workspace {
             prox_step: vec![0.0; n],
             prox_step_prev: vec![0.0; n],
             have_prox_step: false,
+            prox_jumps: 0,
             cg_r: vec![0.0; n],
             cg_g: vec![0.0; n],
             cg_d: vec![0.0; n],
@@ -1253,8 +1263,8 @@ impl QpSolver {
         &self.sol
     }
 
-    /// The last retry of a failed solve: every fixed column held as a constant, so
-    /// that its bound leaves the working set. Pinned fixed bounds can take
+    /// The last retries of a failed solve: every fixed column held as a constant,
+    /// so that its bound leaves the working set. Pinned fixed bounds can take
     /// multipliers of 3e9 on an infeasible problem, and the dual ray then stalls
     /// short of a certificate (seed 15210894455624882694 of
     /// `frozen_columns_match_a_cold_solve`, which the frozen solve proves
@@ -1267,9 +1277,20 @@ impl QpSolver {
         }
         self.frozen_saved.copy_from_slice(&self.frozen);
         self.freeze_fixed_columns();
-        self.reset_warm_start();
-        let (status, more) = self.run(clock, t0);
-        self.finish(status, iters + more);
+        // As unfrozen: plain first, then with Bland's rule (seed
+        // 5544160205693197758 of the same property needs both).
+        let mut iters = iters;
+        for bland in [false, true] {
+            self.reset_warm_start();
+            self.ws.bland_from_start = bland;
+            let (status, more) = self.run(clock, t0);
+            iters += more;
+            self.finish(status, iters);
+            if self.sol.status != Status::NumericalError {
+                break;
+            }
+        }
+        self.ws.bland_from_start = false;
         self.frozen.copy_from_slice(&self.frozen_saved);
         self.finish_frozen_change();
         self.refactor_due = true;
@@ -1308,6 +1329,7 @@ impl QpSolver {
         // Rounds in a row that left the working set as it was.
         let mut stalled = 0usize;
         self.ws.have_prox_step = false;
+        self.ws.prox_jumps = 0;
         self.pin_fixed_columns();
         for round in 0..rounds {
             // f = q̄ − ε x_k; w0 = H⁻¹ f; b̂ for the working set.
@@ -1433,30 +1455,34 @@ impl QpSolver {
     /// about 1/(1 − ρ) of them: 5 000 were not enough for seed
     /// 15628946383748619629 of `planted_semidefinite` (ρ = 1 − 1.3e-4) nor for
     /// the LP of seed 491629428493475716 (ρ = 1). The centre goes to where the
-    /// steps sum up to, ρ/(1 − ρ) steps further (at most
-    /// `PROX_EXTRAPOLATION_MAX`), and no further than the first constraint
-    /// outside the working set. Any centre is sound: the rounds converge from
-    /// there. Whether the centre moved (x_k is set then).
+    /// steps sum up to, ρ/(1 − ρ) steps further, but no further than the first
+    /// constraint outside the working set; not at all when that is more than
+    /// `PROX_EXTRAPOLATION_MAX` steps (a ray, or nearly: the test for
+    /// unboundedness decides, seed 12587186827675712866 of `unbounded_detected`),
+    /// and at most `PROX_JUMPS_PER_SOLVE` times. Any centre is sound: the rounds
+    /// converge from there. Whether the centre moved (x_k is set then).
     fn extrapolate_centre(&mut self, stalled: usize) -> bool {
         let n = self.n;
         for j in 0..n {
             self.ws.prox_step[j] = self.ws.x[j] - self.ws.xk[j];
         }
         let mut moved = false;
-        if stalled >= PROX_STALL_ROUNDS && self.ws.have_prox_step {
+        if stalled >= PROX_STALL_ROUNDS && self.ws.have_prox_step && self.ws.prox_jumps < PROX_JUMPS_PER_SOLVE {
             let (d, e) = (&self.ws.prox_step, &self.ws.prox_step_prev);
             let (dd, ee, de) = (dot(d, d), dot(e, e), dot(d, e));
-            let rho = de / ee;
+            let rho = libm::sqrt(dd / ee);
             if de > 0.0 && de * de > 0.999 * 0.999 * dd * ee && rho > 0.5 {
+                // Steps that do not shrink go as far as a constraint allows.
                 let ahead = if rho < 1.0 { rho / (1.0 - rho) } else { f64::INFINITY };
                 self.ws.cg_x.copy_from_slice(&self.ws.x);
                 self.ws.cg_d.copy_from_slice(&self.ws.prox_step);
-                let t = ahead.min(PROX_EXTRAPOLATION_MAX).min(self.ratio_test());
-                if t > 1.0 {
+                let t = ahead.min(self.ratio_test());
+                if t > 1.0 && t <= PROX_EXTRAPOLATION_MAX {
                     for j in 0..n {
                         self.ws.xk[j] = self.ws.x[j] + t * self.ws.prox_step[j];
                     }
                     moved = true;
+                    self.ws.prox_jumps += 1;
                 }
             }
         }
