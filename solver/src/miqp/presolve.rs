@@ -883,7 +883,7 @@ mod tests {
 
     /// A random model for the probing properties: binaries and bounded or free
     /// continuous columns, one- and two-sided rows, some big-M-like entries.
-    fn random_model(seed: u64, n: usize, m: usize) -> (SparseColMat<usize, f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>) {
+    fn random_model(seed: u64, n: usize, m: usize) -> (TestModel, Vec<bool>) {
         let mut state = seed | 1;
         let mut unif = move || {
             state ^= state << 13;
@@ -917,7 +917,7 @@ mod tests {
                 _ => (l[i], u[i]) = (c - 2.0 * unif(), c),
             }
         }
-        (a, l, u, lb, ub, is_int)
+        ((a, l, u, lb, ub), is_int)
     }
 
     proptest::proptest! {
@@ -927,7 +927,7 @@ mod tests {
         /// into the next probe.
         #[test]
         fn probes_leave_the_root_box_and_its_activities(seed in proptest::prelude::any::<u64>(), n in 2usize..12, m in 1usize..10) {
-            let (a, mut l, mut u, mut lb, mut ub, is_int) = random_model(seed, n, m);
+            let ((a, mut l, mut u, mut lb, mut ub), is_int) = random_model(seed, n, m);
             let ri = RowIndex::new(&a);
             let mut vals = a.val().to_vec();
             let ints: Vec<usize> = (0..n).filter(|&j| is_int[j]).collect();
