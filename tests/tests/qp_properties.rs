@@ -17,6 +17,14 @@ fn matches_cold(warm: &solver::Solution, changed: &solver::QpProblem) -> Result<
     Ok(())
 }
 
+/// The problem with every row bound moved by `shift` (as an MPC's initial state
+/// moves them).
+fn rows_shifted(p: &solver::QpProblem, shift: f64) -> solver::QpProblem {
+    let mut q = p.clone();
+    q.l.iter_mut().chain(q.u.iter_mut()).for_each(|v| *v += shift);
+    q
+}
+
 /// Residuals within `tol`; complementarity (|y_i · slack_i|) and stationarity
 /// relative to the largest multiplier (at least 1). A shift that makes the rows
 /// nearly inconsistent drives multipliers to 1e5, and a slack of 2e-12 then gives
@@ -344,13 +352,9 @@ proptest! {
         let pl = planted::feasible(seed, n, m, n);
         let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
         prop_assert_eq!(s.solve().status, Status::Optimal);
-        let l: Vec<f64> = pl.problem.l.iter().map(|v| v + shift).collect();
-        let u: Vec<f64> = pl.problem.u.iter().map(|v| v + shift).collect();
-        s.update_bounds(Some(&l), Some(&u), None, None).unwrap();
+        let changed = rows_shifted(&pl.problem, shift);
+        s.update_bounds(Some(&changed.l), Some(&changed.u), None, None).unwrap();
         let warm = s.solve().clone();
-        let mut changed = pl.problem.clone();
-        changed.l = l;
-        changed.u = u;
         matches_cold(&warm, &changed)?;
     }
 }
@@ -465,12 +469,9 @@ fn known_failure_a_cold_solve_whose_ray_diverges_is_undecided() {
     let pl = planted::feasible(seed, n, m, n);
     let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
     assert_eq!(s.solve().status, Status::Optimal);
-    let l: Vec<f64> = pl.problem.l.iter().map(|v| v + shift).collect();
-    let u: Vec<f64> = pl.problem.u.iter().map(|v| v + shift).collect();
-    s.update_bounds(Some(&l), Some(&u), None, None).unwrap();
+    let changed = rows_shifted(&pl.problem, shift);
+    s.update_bounds(Some(&changed.l), Some(&changed.u), None, None).unwrap();
     assert_eq!(s.solve().status, Status::PrimalInfeasible);
-    let mut changed = pl.problem.clone();
-    (changed.l, changed.u) = (l, u);
     let status = QpSolver::new(&changed, Settings::default()).unwrap().solve().status;
     assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
     println!("KNOWN FAILURE bound-update seed {seed}: the cold solve of an infeasible problem ends in {status} (the hot restart proves infeasibility)");

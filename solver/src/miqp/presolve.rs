@@ -182,25 +182,6 @@ pub(crate) enum Reach {
     SeedRows,
 }
 
-/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u`, visiting only rows that hold a
-/// column whose bound changed (starting from `seed`), as far as `reach` lets
-/// propagation go. Integer bounds are rounded inward. Continuous bounds
-/// are tightened with a small outward safety margin: they serve the big-M
-/// tightening and are never imposed on the QP.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn propagate(
-    rows: Rows,
-    lb: &mut [f64],
-    ub: &mut [f64],
-    is_int: &[bool],
-    int_tol: f64,
-    reach: Reach,
-    queue: &mut RowQueue,
-    seed: Seed,
-) -> Propagation {
-    propagate_logged(rows, lb, ub, is_int, int_tol, reach, queue, seed, None)
-}
-
 /// What a probe keeps beside its box: the columns it changed, and the rows'
 /// activities over the box, which propagation keeps up to date.
 pub(crate) struct ProbeLog<'a> {
@@ -208,13 +189,19 @@ pub(crate) struct ProbeLog<'a> {
     pub(crate) acts: &'a mut RowActivities,
 }
 
-/// [`propagate`]; with a probe's log it marks every column whose bounds it
-/// changed (also on the way to `Infeasible`), so that the probe restores and
-/// merges only those, and reads and updates the logged activities instead of
-/// summing each visited row afresh (that sum was half of propagation's
-/// instructions on Example 1's closed loop).
+/// Tighten `lb`/`ub` from the rows `l ≤ Ax ≤ u`, visiting only rows that hold a
+/// column whose bound changed (starting from `seed`), as far as `reach` lets
+/// propagation go. Integer bounds are rounded inward. Continuous bounds
+/// are tightened with a small outward safety margin: they serve the big-M
+/// tightening and are never imposed on the QP.
+///
+/// With a probe's log it marks every column whose bounds it changed (also on the
+/// way to `Infeasible`), so that the probe restores and merges only those, and
+/// reads and updates the logged activities instead of summing each visited row
+/// afresh (that sum was half of propagation's instructions on Example 1's closed
+/// loop).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn propagate_logged(
+pub(crate) fn propagate(
     rows: Rows,
     lb: &mut [f64],
     ub: &mut [f64],
@@ -580,7 +567,7 @@ pub(crate) fn probe_binaries(
         let seed = Seed::Columns(core::slice::from_ref(&j));
         let probe = ProbeLog { log: &mut s.log0, acts: &mut s.acts };
         let dead0 = matches!(
-            propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+            propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
             Propagation::Infeasible
         );
         s.acts.restore(ri, &s.log0);
@@ -589,7 +576,7 @@ pub(crate) fn probe_binaries(
         s.acts.moved(ri, vals, j, (0.0, 1.0), (1.0, 1.0));
         let probe = ProbeLog { log: &mut s.log1, acts: &mut s.acts };
         let dead1 = matches!(
-            propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+            propagate(Rows { index: ri, vals, l, u }, &mut s.lb1, &mut s.ub1, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
             Propagation::Infeasible
         );
         s.acts.restore(ri, &s.log1);
@@ -726,7 +713,7 @@ pub(crate) fn probe_covers(
             let seed = Seed::Columns(core::slice::from_ref(&j));
             let probe = ProbeLog { log: &mut s.log0, acts: &mut s.acts };
             let dead = matches!(
-                propagate_logged(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
+                propagate(Rows { index: ri, vals, l, u }, &mut s.lb0, &mut s.ub0, is_int, int_tol, reach, &mut s.queue, seed, Some(probe)),
                 Propagation::Infeasible
             );
             s.acts.restore(ri, &s.log0);
@@ -822,7 +809,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, -10.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![1.0, 0.0], vec![5.0, 1.0]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY], u: &[0.0] }, &mut lb, &mut ub, &[false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All, None);
         assert!(matches!(r, Propagation::Tightened(1)));
         assert_eq!((lb[1], ub[1]), (1.0, 1.0));
     }
@@ -838,7 +825,7 @@ mod tests {
         let inf = f64::INFINITY;
         let (mut lb, mut ub) = (vec![-inf, -inf, -0.1, 0.0], vec![inf, inf, 0.1, 1.0]);
         let (l, u) = ([0.7, 0.0, -inf], [0.7, 0.0, -0.75]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, false, false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(3), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &l, u: &u }, &mut lb, &mut ub, &[false, false, false, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(3), Seed::All, None);
         assert!(matches!(r, Propagation::Tightened(_)));
         assert!((lb[0] - 0.7).abs() < 1e-8 && (ub[0] - 0.7).abs() < 1e-8, "x0 in [{}, {}]", lb[0], ub[0]);
         // x1 ≤ 0.7 + 0.1 from the chain, x1 ≥ 0.75 from the last row.
@@ -853,7 +840,7 @@ mod tests {
         let a = csc_from_triplets(1, 2, &[(0, 0, 1.0), (0, 1, 1.0)]).unwrap();
         let ri = RowIndex::new(&a);
         let (mut lb, mut ub) = (vec![0.0, 0.0], vec![1.0, 1.0]);
-        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[3.0], u: &[f64::INFINITY] }, &mut lb, &mut ub, &[true, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All);
+        let r = propagate(Rows { index: &ri, vals: a.val(), l: &[3.0], u: &[f64::INFINITY] }, &mut lb, &mut ub, &[true, true], 1e-6, Reach::Passes(5), &mut RowQueue::new(1), Seed::All, None);
         assert!(matches!(r, Propagation::Infeasible));
     }
 
@@ -867,7 +854,7 @@ mod tests {
         let rows = Rows { index: &ri, vals: a.val(), l: &[f64::NEG_INFINITY; 2], u: &[0.0; 2] };
         let run = |reach| {
             let (mut lb, mut ub) = (vec![2.0, 0.0, 0.0], vec![3.0; 3]);
-            let r = propagate(rows, &mut lb, &mut ub, &[true; 3], 1e-6, reach, &mut RowQueue::new(2), Seed::Columns(&[0]));
+            let r = propagate(rows, &mut lb, &mut ub, &[true; 3], 1e-6, reach, &mut RowQueue::new(2), Seed::Columns(&[0]), None);
             assert!(matches!(r, Propagation::Tightened(_)));
             lb
         };

@@ -47,6 +47,7 @@ impl MiqpSolver {
             Reach::Passes(PROPAGATION_PASSES),
             &mut self.queue,
             Seed::All,
+            None,
         );
         match r {
             Propagation::Infeasible => return false,
@@ -329,7 +330,7 @@ impl MiqpSolver {
                 self.seed_cols.push(j);
             }
         }
-        let r = presolve::propagate_logged(
+        let r = presolve::propagate(
             Rows { index: &self.rows, vals: &self.rel_a, l: &self.rel_l, u: &self.rel_u },
             &mut self.prop_lb,
             &mut self.prop_ub,
