@@ -53,9 +53,9 @@
 //!    working set and Gram factor, which are still in the QP solver; the sibling
 //!    goes into the pool with the parent's working set and starts from it when
 //!    popped, with the parent's Gram factor and multipliers too while one of 16
-//!    saved slots still holds them (`NodeFactors`). Every node QP carries the cutoff `incumbent − gap`: the dual method's
-//!    objective only grows, so a node stops as soon as it cannot beat the
-//!    incumbent.
+//!    saved slots still holds them (`NodeFactors`). Every node QP carries the
+//!    cutoff `incumbent − gap`: the dual method's objective only grows, so a node
+//!    stops as soon as it cannot beat the incumbent.
 //! 5. **Branching**: reliability branching. A variable's pseudo-costs (objective gain
 //!    per unit change, per direction) are trusted after `reliability` probes; until
 //!    then up to `strong_candidates` fractional variables are probed by strong

@@ -402,11 +402,12 @@ impl ColumnLog {
     }
 }
 
-/// Every row's activity over a probe's box (`cur`) and over the root box the
-/// probes start from (`base`). A probe's bound changes update `cur` row by row;
-/// afterwards the rows of the columns it changed are copied back from `base`, so
-/// round-off never carries from one probe to the next. Where the root box or a
-/// coefficient changes, those rows are summed afresh.
+/// Every row's activity over a probe's box (`cur`) and over the box the probes
+/// start from (`base`: the root's; node propagation uses the same with its
+/// nodes). A probe's bound changes update `cur` row by row; afterwards the rows
+/// of the columns it changed are copied back from `base`, so round-off never
+/// carries from one probe to the next. Where the root box or a coefficient
+/// changes, those rows are summed afresh.
 #[derive(Debug, Clone)]
 pub(crate) struct RowActivities {
     cur: Vec<Activity>,

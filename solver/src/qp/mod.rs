@@ -280,13 +280,13 @@ struct Workspace {
     /// μ and x before a refinement round that may be undone.
     refine_mu: Vec<f64>,
     refine_x: Vec<f64>,
-    /// Projected-CG vectors.
     /// The proximal rounds' last two steps x − x_k (`extrapolate_centre`).
     prox_step: Vec<f64>,
     prox_step_prev: Vec<f64>,
     have_prox_step: bool,
     /// Times the centre moved ahead in this attempt.
     prox_jumps: usize,
+    /// Projected-CG vectors.
     cg_r: Vec<f64>,
     cg_g: Vec<f64>,
     cg_d: Vec<f64>,
@@ -1453,14 +1453,16 @@ impl QpSolver {
     /// curvature makes each round step like the last, shrunk by a factor ρ just
     /// below 1 (or not at all where the face is flat). The rounds would need
     /// about 1/(1 − ρ) of them: 5 000 were not enough for seed
-    /// 15628946383748619629 of `planted_semidefinite` (ρ = 1 − 1.3e-4) nor for
-    /// the LP of seed 491629428493475716 (ρ = 1). The centre goes to where the
-    /// steps sum up to, ρ/(1 − ρ) steps further, but no further than the first
-    /// constraint outside the working set; not at all when that is more than
-    /// `PROX_EXTRAPOLATION_MAX` steps (a ray, or nearly: the test for
-    /// unboundedness decides, seed 12587186827675712866 of `unbounded_detected`),
-    /// and at most `PROX_JUMPS_PER_SOLVE` times. Any centre is sound: the rounds
-    /// converge from there. Whether the centre moved (x_k is set then).
+    /// 15628946383748619629 of `planted_semidefinite` (ρ = 1 − 1.3e-4; 22 rounds
+    /// now) nor for the LP of seed 491629428493475716 (ρ = 1; it reaches its
+    /// blocking row now, and fails after that, see its known-failure test). The
+    /// centre goes to where the steps sum up to, ρ/(1 − ρ) steps further, but no
+    /// further than the first constraint outside the working set; not at all
+    /// when that is more than `PROX_EXTRAPOLATION_MAX` steps (a ray, or nearly:
+    /// the test for unboundedness decides, seed 12587186827675712866 of
+    /// `unbounded_detected`), and at most `PROX_JUMPS_PER_SOLVE` times. Any
+    /// centre is sound: the rounds converge from there. Whether the centre moved
+    /// (x_k is set then).
     fn extrapolate_centre(&mut self, stalled: usize) -> bool {
         let n = self.n;
         for j in 0..n {
