@@ -2381,15 +2381,17 @@ struct FarkasScratch {
     y: Vec<f64>,
     /// Columns with a residual that no z can absorb.
     cols: Vec<usize>,
-    /// Their normal matrix A_RFᵀA_RF (row-major), then its Cholesky factor.
-    normal: Vec<f64>,
+    /// The factor of their normal matrix A_RFᵀA_RF, built row by row.
+    normal: Gram,
+    /// A row of the normal matrix, then the least change w.
+    row: Vec<f64>,
     w: Vec<f64>,
 }
 
 impl FarkasScratch {
     fn new(n: usize, m: usize) -> Self {
         let cap = n.min(FARKAS_CANCEL_MAX);
-        Self { y: vec![0.0; m], cols: Vec::with_capacity(cap), normal: vec![0.0; cap * cap], w: vec![0.0; cap] }
+        Self { y: vec![0.0; m], cols: Vec::with_capacity(cap), normal: Gram::new(cap), row: vec![0.0; cap], w: vec![0.0; cap] }
     }
 }
 
@@ -2441,45 +2443,27 @@ fn cancel_unabsorbable_residual(p: &QpProblem, aty: &mut [f64], far: f64, fs: &m
         }
         s
     };
-    let g = &mut fs.normal[..k * k];
+    // The normal matrix's LDLᵀ factor, refused on a pivot that is small against
+    // the largest diagonal.
     for a in 0..k {
-        for b in 0..=a {
-            g[a * k + b] = dot(fs.cols[a], fs.cols[b]);
-        }
+        fs.w[a] = dot(fs.cols[a], fs.cols[a]);
     }
-    // Cholesky (lower), refused on a pivot that is small against the diagonal.
-    let dmax = (0..k).fold(0.0f64, |acc, a| acc.max(g[a * k + a]));
+    let dmax = fs.w[..k].iter().fold(0.0f64, |acc, &v| acc.max(v));
+    fs.normal.clear();
     for a in 0..k {
-        for b in 0..=a {
-            let mut v = g[a * k + b];
-            for c in 0..b {
-                v -= g[a * k + c] * g[b * k + c];
-            }
-            if a == b {
-                if !(v > 1e-12 * dmax) {
-                    return;
-                }
-                g[a * k + a] = libm::sqrt(v);
-            } else {
-                g[a * k + b] = v / g[b * k + b];
-            }
+        let gamma = fs.w[a];
+        for b in 0..a {
+            fs.row[b] = dot(fs.cols[a], fs.cols[b]);
+        }
+        if !(gamma > 0.0) || !matches!(fs.normal.append(&fs.row[..a], gamma, 1e-12 * dmax / gamma), Append::Added) {
+            return;
         }
     }
     let w = &mut fs.w[..k];
-    for a in 0..k {
-        let mut v = -aty[fs.cols[a]];
-        for c in 0..a {
-            v -= g[a * k + c] * w[c];
-        }
-        w[a] = v / g[a * k + a];
+    for (wa, &j) in w.iter_mut().zip(&fs.cols) {
+        *wa = -aty[j];
     }
-    for a in (0..k).rev() {
-        let mut v = w[a];
-        for c in a + 1..k {
-            v -= g[c * k + a] * w[c];
-        }
-        w[a] = v / g[a * k + a];
-    }
+    fs.normal.solve(w);
     // A correction of round-off, not another ray: ŷ has unit size, and a change
     // beyond 1e-6 of it is refused (it can take the ray apart: forcing three
     // residuals to zero over three rows took ŷ from 0.8 to 1e-8).
