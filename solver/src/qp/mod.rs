@@ -1233,21 +1233,13 @@ impl QpSolver {
         self.finish(status, iters);
         let mut iters = iters;
         if warm && self.settings.cold_retry && self.sol.status == Status::NumericalError {
-            self.reset_warm_start();
-            let (status, more) = self.run(clock, t0);
-            iters += more;
-            self.finish(status, iters);
+            self.cold_attempt(clock, t0, false, &mut iters);
         }
         if self.settings.cold_retry && self.sol.status == Status::NumericalError {
-            self.reset_warm_start();
-            self.ws.bland_from_start = true;
-            let (status, more) = self.run(clock, t0);
-            self.ws.bland_from_start = false;
-            iters += more;
-            self.finish(status, iters);
+            self.cold_attempt(clock, t0, true, &mut iters);
         }
         if self.settings.cold_retry && self.sol.status == Status::NumericalError {
-            self.retry_with_fixed_columns_frozen(clock, t0, iters);
+            self.retry_with_fixed_columns_frozen(clock, t0, &mut iters);
         }
         if self.sol.status == Status::PrimalInfeasible {
             // The multipliers ran off along a Farkas ray, and x with them: no
@@ -1263,6 +1255,17 @@ impl QpSolver {
         &self.sol
     }
 
+    /// One more attempt from cold, with Bland's rule from its start or not; its
+    /// iterations count on in `iters`, and its result replaces the solution.
+    fn cold_attempt(&mut self, clock: &dyn Clock, t0: f64, bland: bool, iters: &mut usize) {
+        self.reset_warm_start();
+        self.ws.bland_from_start = bland;
+        let (status, more) = self.run(clock, t0);
+        self.ws.bland_from_start = false;
+        *iters += more;
+        self.finish(status, *iters);
+    }
+
     /// The last retries of a failed solve: every fixed column held as a constant,
     /// so that its bound leaves the working set. Pinned fixed bounds can take
     /// multipliers of 3e9 on an infeasible problem, and the dual ray then stalls
@@ -1271,7 +1274,7 @@ impl QpSolver {
     /// infeasible). The caller's frozen set comes back afterwards (the next solve
     /// refactorises). Nothing to do without fixed columns outside the frozen set,
     /// or while P needs the proximal rounds.
-    fn retry_with_fixed_columns_frozen(&mut self, clock: &dyn Clock, t0: f64, iters: usize) {
+    fn retry_with_fixed_columns_frozen(&mut self, clock: &dyn Clock, t0: f64, iters: &mut usize) {
         if self.eps > 0.0 || !(0..self.n).any(|j| self.column_fixed(j) && !self.frozen[j]) {
             return;
         }
@@ -1279,18 +1282,12 @@ impl QpSolver {
         self.freeze_fixed_columns();
         // As unfrozen: plain first, then with Bland's rule (seed
         // 5544160205693197758 of the same property needs both).
-        let mut iters = iters;
         for bland in [false, true] {
-            self.reset_warm_start();
-            self.ws.bland_from_start = bland;
-            let (status, more) = self.run(clock, t0);
-            iters += more;
-            self.finish(status, iters);
+            self.cold_attempt(clock, t0, bland, iters);
             if self.sol.status != Status::NumericalError {
                 break;
             }
         }
-        self.ws.bland_from_start = false;
         self.frozen.copy_from_slice(&self.frozen_saved);
         self.finish_frozen_change();
         self.refactor_due = true;
