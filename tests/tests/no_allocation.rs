@@ -62,6 +62,7 @@ fn qp_solves_and_data_updates_allocate_nothing() {
             s.solve();
             s.update_p_values(&p2).unwrap();
             s.update_a_values(&a2).unwrap();
+            s.update_a_values_rescaling(prob.a.val()).unwrap();
             s.update_q(&q2).unwrap();
             s.update_bounds(None, None, Some(&prob.lb), Some(&prob.ub)).unwrap();
             s.rescale().unwrap();

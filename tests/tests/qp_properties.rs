@@ -359,6 +359,35 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(100))]
+
+    /// New A values with the rows scaled afresh against the kept column scale (or,
+    /// with a column `shrink`-ed out of balance, everything scaled afresh): the
+    /// solve matches a cold one of the changed problem.
+    #[test]
+    fn an_a_update_that_rescales_matches_a_cold_solve(
+        seed in any::<u64>(), n in 1usize..20, m in 1usize..20, shrink in prop_oneof![Just(1.0), Just(1e-3)],
+    ) {
+        let pl = planted::feasible(seed, n, m, n);
+        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+        prop_assert_eq!(s.solve().status, Status::Optimal);
+        let mut rng = planted::Rng::new(seed ^ 23);
+        let mut changed = pl.problem.clone();
+        let shrunk = rng.below(n);
+        let cols = changed.a.symbolic().col_ptr().to_vec();
+        let vals = changed.a.val_mut();
+        for j in 0..n {
+            for v in &mut vals[cols[j]..cols[j + 1]] {
+                *v *= rng.range(0.5, 2.0) * if j == shrunk { shrink } else { 1.0 };
+            }
+        }
+        s.update_a_values_rescaling(changed.a.val()).unwrap();
+        let warm = s.solve().clone();
+        matches_cold(&warm, &changed)?;
+    }
+}
+
 /// `frozen_columns_match_a_cold_solve`'s first stage: about half of the columns
 /// fixed, most at the first optimum `x0`, some elsewhere. Returns the draw's RNG
 /// (the later stages go on with it), the bounds and which columns are fixed.

@@ -273,7 +273,7 @@ pub struct MiqpSolver {
     warm_root: WarmState,
     node_factors: NodeFactors,
     have_root_warm: bool,
-    /// The QP's data changed since it was last equilibrated (A or P values).
+    /// P's values changed since the QP was last equilibrated.
     rescale_due: bool,
     // ----- the search -----
     /// Integer bounds of a child, for the pool.

@@ -144,10 +144,19 @@ impl MiqpSolver {
             self.qp.reset_warm_start();
             // The saved root Gram factor belongs to the old data.
             self.have_root_warm = false;
-            self.rescale_due = true;
+            self.rescale_due |= p_changed;
         }
         if a_changed {
-            self.qp.update_a_values(self.elim.reduced.a.val())?;
+            // Presolve cuts big-M values anew each solve. A change of A alone
+            // rescales the rows against the kept column scale, which keeps H's
+            // factorisation (closed loops: Example 1 −5.9 % instructions, the
+            // six simulated climbs −4.8 %, the experiment +4.7 %, by its node
+            // counts: they move either way by up to 50 % per sample).
+            if self.rescale_due {
+                self.qp.update_a_values(self.elim.reduced.a.val())?;
+            } else {
+                self.qp.update_a_values_rescaling(self.elim.reduced.a.val())?;
+            }
         }
         if p_changed {
             self.qp.update_p_values(&self.rel_p)?;
@@ -160,8 +169,7 @@ impl MiqpSolver {
         // constants, out of the node working sets.
         self.qp.freeze_fixed_columns();
         if self.rescale_due {
-            // A or P changed (presolve cuts big-M values anew each solve): the QP's
-            // scale from setup no longer fits the data.
+            // P changed (with the regularisation): its column scale no longer fits.
             self.qp.rescale()?;
             self.rescale_due = false;
         }

@@ -1126,9 +1126,10 @@ impl QpSolver {
 
     /// Equilibrate afresh on the current data and refactorise; the working set is
     /// dropped (its multipliers belong to the old scale). For a caller whose data
-    /// drifted far from what setup saw: the branch-and-bound relaxation, whose
-    /// presolve rewrites big-M coefficients every solve. Kept from the first
-    /// sample, the scale left the experiment's node QPs stalling (one plan took
+    /// drifted far from what setup saw (for new A values alone,
+    /// [`QpSolver::update_a_values_rescaling`] is cheaper). In branch and bound,
+    /// whose presolve rewrites big-M coefficients every solve, a scale kept from
+    /// the first sample left the experiment's node QPs stalling (one plan took
     /// 9.7 s instead of 12 ms). No allocation.
     pub fn rescale(&mut self) -> Result<(), Error> {
         self.p.gather_values(self.orig.p.val());
@@ -1179,6 +1180,28 @@ impl QpSolver {
         self.a.gather_values(self.orig.a.val());
         self.a.scale(&self.scaling.e, &self.scaling.d);
         // H depends on P alone: only the Gram factor of the working set changes.
+        self.factor_gen += 1;
+        self.rebuild_gram();
+        Ok(())
+    }
+
+    /// Replace the values of A (same sparsity pattern, CSC order of the original)
+    /// and scale its rows afresh against the column scale that P keeps, which
+    /// costs a fraction of [`QpSolver::rescale`] (H keeps its factorisation). When
+    /// that leaves a column out of balance (largest scaled entry off 1 by more than
+    /// a factor of 10), everything is equilibrated afresh as `rescale` does. Drops
+    /// the warm start either way: the rows' multipliers change units.
+    pub fn update_a_values_rescaling(&mut self, values: &[f64]) -> Result<(), Error> {
+        check_vec("A values", values, self.orig.a.val().len())?;
+        self.orig.a.val_mut().copy_from_slice(values);
+        self.a.gather_values(self.orig.a.val());
+        self.a.scale_columns(&self.scaling.d);
+        self.scaling.rescale_rows(&mut self.a);
+        if !self.scaling.columns_balanced(&self.p, &self.a, 10.0) {
+            return self.rescale();
+        }
+        self.scale_row_bounds();
+        self.reset_warm_start();
         self.factor_gen += 1;
         self.rebuild_gram();
         Ok(())
@@ -2535,6 +2558,39 @@ mod tests {
         let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
         let inf = f64::INFINITY;
         QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap()
+    }
+
+    /// New A values rescale the rows against the kept column scale while the
+    /// columns stay balanced (D, and with it H, untouched), and everything afresh
+    /// once a column falls out of balance; the solves are the new problems'.
+    /// min ½(x0² + x1² + 1e-6 x2²) over x0 + x1 ≥ 1.2 and x0 + x1 + x2 ≥ 1.5:
+    /// x = (0.6, 0.6, 0.3), both rows active. x2's scale comes from its A entry.
+    #[test]
+    fn an_a_update_rescales_the_rows_or_everything() {
+        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1e-6)]).unwrap();
+        let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
+        let inf = f64::INFINITY;
+        let prob = QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap();
+        let close = |x: &[f64], want: [f64; 3]| x.iter().zip(want).all(|(v, w)| (v - w).abs() < 1e-7);
+        let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
+        assert!(close(&s.solve().x, [0.6, 0.6, 0.3]));
+        let (d0, gen0) = (s.scaling.d.clone(), s.factor_gen);
+        // Row 1's coefficients doubled (CSC order (0,0) (1,0) (0,1) (1,1) (1,2)):
+        // x0 + x1 + x2 ≥ 0.75, which row 0 implies at x2 = 0.
+        s.update_a_values_rescaling(&[1.0, 2.0, 1.0, 2.0, 2.0]).unwrap();
+        assert_eq!(s.scaling.d, d0, "a balanced update moved the column scale");
+        assert_eq!(s.factor_gen, gen0 + 1, "H was refactorised");
+        let sol = s.solve();
+        assert_eq!(sol.status, Status::Optimal);
+        assert!(close(&sol.x, [0.6, 0.6, 0.0]), "x = {:?}", sol.x);
+        // x2's only entry shrunk a thousandfold: x0 + x1 + 1e-3 x2 ≥ 1.5 takes
+        // x2 = 300 (its multiplier 1e-6·300/1e-3 = 0.3, row 0's 0.6 − 0.3).
+        s.update_a_values_rescaling(&[1.0, 1.0, 1.0, 1.0, 1e-3]).unwrap();
+        assert_ne!(s.scaling.d[2], d0[2], "a column out of balance kept its scale");
+        let sol = s.solve();
+        assert_eq!(sol.status, Status::Optimal);
+        assert!(close(&sol.x, [0.6, 0.6, 300.0]), "x = {:?}", sol.x);
+        assert!(matches!(s.update_a_values_rescaling(&[1.0; 4]), Err(Error::DimensionMismatch { .. })));
     }
 
     /// A rebuild of a spoilt factor changes neither H⁻¹ nor A, so a state saved

@@ -48,6 +48,38 @@ impl Scaling {
         Self { d: vec![1.0; n], e: vec![1.0; m], c: 1.0, col: vec![0.0; n], row: vec![0.0; m] }
     }
 
+    /// Scale the rows of `a`, which holds `A·D` (A with the column scale applied),
+    /// to a largest entry of 1 (within the clamps), and set E to match: the row pass
+    /// of Ruiz with D held, so that P̄ and its factorisation stay valid.
+    pub(crate) fn rescale_rows(&mut self, a: &mut Csr) {
+        let row = &mut self.row;
+        for (i, r) in row.iter_mut().enumerate() {
+            let norm = a.row(i).map(|(_, v)| v.abs()).fold(0.0, f64::max);
+            *r = if norm < 1e-8 { 1.0 } else { (1.0 / norm).clamp(MIN_SCALE, MAX_SCALE) };
+        }
+        a.scale_rows(row);
+        self.e.copy_from_slice(row);
+    }
+
+    /// Whether every column of the scaled `p` (`c·DPD`) and `a` that has an entry
+    /// has its largest one within a factor `spread` of 1, the balance Ruiz aims at
+    /// (P counted without the cost scale, as Ruiz's passes count it).
+    pub(crate) fn columns_balanced(&mut self, p: &Csr, a: &Csr, spread: f64) -> bool {
+        let col = &mut self.col;
+        col.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..p.nrows() {
+            for (j, v) in p.row(i) {
+                col[j] = f64::max(col[j], v.abs() / self.c);
+            }
+        }
+        for i in 0..a.nrows() {
+            for (j, v) in a.row(i) {
+                col[j] = f64::max(col[j], v.abs());
+            }
+        }
+        col.iter().all(|&v| v == 0.0 || (v >= 1.0 / spread && v <= spread))
+    }
+
     /// Compute the scaling and apply it in place to `p` (n×n CSR, symmetric),
     /// `a` (m×n CSR) and `q`.
     pub(crate) fn equilibrate(p: &mut Csr, a: &mut Csr, q: &mut [f64], iters: usize) -> Self {

@@ -100,6 +100,20 @@ impl Csr {
         }
     }
 
+    /// A ← A diag(cs).
+    pub(crate) fn scale_columns(&mut self, cs: &[f64]) {
+        for (v, &j) in self.val.iter_mut().zip(&self.col) {
+            *v *= cs[j];
+        }
+    }
+
+    /// A ← diag(rs) A.
+    pub(crate) fn scale_rows(&mut self, rs: &[f64]) {
+        for (i, &r) in rs.iter().enumerate() {
+            self.val[self.ptr[i]..self.ptr[i + 1]].iter_mut().for_each(|v| *v *= r);
+        }
+    }
+
     pub(crate) fn scale_all(&mut self, c: f64) {
         self.val.iter_mut().for_each(|v| *v *= c);
     }
