@@ -70,6 +70,9 @@ pub(crate) struct Elimination {
     pt: Vec<f64>,
     pr: Vec<f64>,
     ar: Vec<f64>,
+    /// Kept rows whose A values changed since the last refresh (only they are
+    /// multiplied by T again).
+    row_dirty: Vec<bool>,
     shift: Vec<f64>,
     tmp_n: Vec<f64>,
 }
@@ -249,6 +252,7 @@ impl Elimination {
             pt: vec![0.0; n * nr],
             pr: vec![0.0; nr * nr],
             ar: vec![0.0; kept * nr],
+            row_dirty: vec![true; kept],
             shift: vec![0.0; kept],
             tmp_n: vec![0.0; n],
         };
@@ -391,6 +395,18 @@ impl Elimination {
         }
         let p_changed = p.p.val() != self.last_p.as_slice() || self.first;
         let a_changed = a_vals != self.last_a.as_slice() || self.first;
+        if a_changed {
+            // Presolve rewrites the big-M coefficients of some rows each solve.
+            let all = self.first;
+            self.row_dirty.iter_mut().for_each(|d| *d = all);
+            let ari = p.a.symbolic().row_idx();
+            for (q, (&new, &old)) in a_vals.iter().zip(&self.last_a).enumerate() {
+                let rr = self.kept_of[ari[q]];
+                if new != old && rr != NONE {
+                    self.row_dirty[rr] = true;
+                }
+            }
+        }
         self.first = false;
         // t: x_B = F f (y = 0), x_N = 0.
         self.t.iter_mut().for_each(|v| *v = 0.0);
@@ -492,7 +508,7 @@ impl Elimination {
                 }
                 let v = a_vals[q];
                 self.shift[rr] += v * self.t[j];
-                if a_changed {
+                if a_changed && self.row_dirty[rr] {
                     match self.red_of[j] {
                         NONE => {
                             let b = self.basic_pos[j];
@@ -510,16 +526,16 @@ impl Elimination {
             for c in 0..nr {
                 for q in self.ra_cp[c]..self.ra_cp[c + 1] {
                     let rr = self.ra_ri[q];
-                    vals[q] = if rr < kept {
-                        let v = self.ar[rr * nr + c];
+                    if rr >= kept {
+                        vals[q] = -self.g[self.basic_pos[self.bound_rows[rr - kept]] * nr + c];
+                    } else if self.row_dirty[rr] {
+                        vals[q] = self.ar[rr * nr + c];
                         self.ar[rr * nr + c] = 0.0;
-                        v
-                    } else {
-                        -self.g[self.basic_pos[self.bound_rows[rr - kept]] * nr + c]
-                    };
+                    }
                 }
             }
-            if self.ar.iter().any(|v| *v != 0.0) {
+            let dirty = self.ar.chunks_exact(nr.max(1)).zip(&self.row_dirty).filter(|(_, &d)| d);
+            if dirty.flat_map(|(row, _)| row).any(|v| *v != 0.0) {
                 return None;
             }
             self.last_a.copy_from_slice(a_vals);
