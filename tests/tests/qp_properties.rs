@@ -363,8 +363,12 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(100))]
 
     /// New A values with the rows scaled afresh against the kept column scale (or,
-    /// with a column `shrink`-ed out of balance, everything scaled afresh): the
-    /// solve matches a cold one of the changed problem.
+    /// with a column `shrink`-ed out of balance, everything scaled afresh), and
+    /// the row bounds moved with the planted x*'s activities so that it stays
+    /// feasible (as presolve moves a big-M row's bound with its coefficient): the
+    /// solve matches a cold one of the changed problem. (Unmoved, the rows made
+    /// draws infeasible that the cold solve left undecided, seed
+    /// 160835005523254889: CPLEX says infeasible, and so did the warm solve.)
     #[test]
     fn an_a_update_that_rescales_matches_a_cold_solve(
         seed in any::<u64>(), n in 1usize..20, m in 1usize..20, shrink in prop_oneof![Just(1.0), Just(1e-3)],
@@ -375,13 +379,19 @@ proptest! {
         let mut rng = planted::Rng::new(seed ^ 23);
         let mut changed = pl.problem.clone();
         let shrunk = rng.below(n);
-        let cols = changed.a.symbolic().col_ptr().to_vec();
+        let (cols, rows) = (changed.a.symbolic().col_ptr().to_vec(), changed.a.symbolic().row_idx().to_vec());
         let vals = changed.a.val_mut();
         for j in 0..n {
-            for v in &mut vals[cols[j]..cols[j + 1]] {
-                *v *= rng.range(0.5, 2.0) * if j == shrunk { shrink } else { 1.0 };
+            for q in cols[j]..cols[j + 1] {
+                let new = vals[q] * rng.range(0.5, 2.0) * if j == shrunk { shrink } else { 1.0 };
+                let moved = (new - vals[q]) * pl.x[j];
+                changed.l[rows[q]] += moved;
+                changed.u[rows[q]] += moved;
+                vals[q] = new;
             }
         }
+        // Bounds first: the rescale must move them into the new row scale itself.
+        s.update_bounds(Some(&changed.l), Some(&changed.u), None, None).unwrap();
         s.update_a_values_rescaling(changed.a.val()).unwrap();
         let warm = s.solve().clone();
         matches_cold(&warm, &changed)?;
