@@ -516,6 +516,37 @@ fn known_failure_a_cold_solve_whose_ray_diverges_is_undecided() {
     println!("KNOWN FAILURE bound-update seed {seed}: the cold solve of an infeasible problem ends in {status} (the hot restart proves infeasibility)");
 }
 
+/// A first draw of `an_a_update_that_rescales_matches_a_cold_solve`, from before
+/// it moved the row bounds with the new coefficients: with one column's entries
+/// shrunk a thousandfold the problem is infeasible (CPLEX says so). The update
+/// that rescales the rows proves it in 12 iterations; a cold solve, and the same
+/// solver after `update_a_values` and a full `rescale` (the same Ruiz scaling),
+/// end in `numerical_error` without a certificate. Not a wrong answer, but none.
+/// The test fails once the cold solve decides: then remove it.
+#[test]
+fn known_failure_a_cold_solve_of_a_shrunk_column_is_undecided() {
+    let seed = 160835005523254889;
+    let (n, m) = (9, 7);
+    let pl = planted::feasible(seed, n, m, n);
+    let mut rng = planted::Rng::new(seed ^ 23);
+    let mut changed = pl.problem.clone();
+    let shrunk = rng.below(n);
+    let cols = changed.a.symbolic().col_ptr().to_vec();
+    let vals = changed.a.val_mut();
+    for j in 0..n {
+        for v in &mut vals[cols[j]..cols[j + 1]] {
+            *v *= rng.range(0.5, 2.0) * if j == shrunk { 1e-3 } else { 1.0 };
+        }
+    }
+    let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
+    assert_eq!(s.solve().status, Status::Optimal);
+    s.update_a_values_rescaling(changed.a.val()).unwrap();
+    assert_eq!(s.solve().status, Status::PrimalInfeasible);
+    let status = QpSolver::new(&changed, Settings::default()).unwrap().solve().status;
+    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
+    println!("KNOWN FAILURE shrunk-column seed {seed}: the cold solve of an infeasible problem ends in {status} (the row-rescaled update proves infeasibility)");
+}
+
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,
 /// m 9): 10 columns frozen, so at most 9 members can be independent. Rounding left
 /// a 10th member a relative pivot of 1e-8, above `eps_pivot`; the multipliers grew
