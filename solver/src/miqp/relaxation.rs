@@ -149,9 +149,8 @@ impl MiqpSolver {
         if a_changed {
             // Presolve cuts big-M values anew each solve. A change of A alone
             // rescales the rows against the kept column scale, which keeps H's
-            // factorisation (closed loops: Example 1 −5.9 % instructions, the
-            // six simulated climbs −4.8 %, the experiment +4.7 %, by its node
-            // counts: they move either way by up to 50 % per sample).
+            // factorisation (closed loops: Example 1 −5.1 % instructions, the
+            // experiment −0.7 %, the six simulated climbs −4.0 %).
             if self.rescale_due {
                 self.qp.update_a_values(self.elim.reduced.a.val())?;
             } else {

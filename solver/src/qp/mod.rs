@@ -296,6 +296,13 @@ struct Workspace {
 }
 
 const NONE: usize = usize::MAX;
+/// [`QpSolver::update_a_values_rescaling`] keeps the column scale while every
+/// column's largest scaled entry stays within this factor of 1. Measured on the
+/// MIQP's closed loops and the six simulated climbs (instructions against a full
+/// rescale every sample): 3 gave Example 1 −5.1 %, the experiment −0.7 %, the
+/// climbs −4.0 %; 10 gave −5.4 %, +5.7 % (its node counts, which move by up to
+/// 50 % per sample either way with round-off), −4.8 %.
+const BALANCE_SPREAD: f64 = 3.0;
 /// How many primal tolerances a row that sat out as redundant may stay violated
 /// by at the end of the iterations (without the proximal term) for the point to
 /// count as optimal.
@@ -1189,7 +1196,7 @@ impl QpSolver {
     /// and scale its rows afresh against the column scale that P keeps, which
     /// costs a fraction of [`QpSolver::rescale`] (H keeps its factorisation). When
     /// that leaves a column out of balance (largest scaled entry off 1 by more than
-    /// a factor of 10), everything is equilibrated afresh as `rescale` does. Drops
+    /// [`BALANCE_SPREAD`]), everything is equilibrated afresh as `rescale` does. Drops
     /// the warm start either way: the rows' multipliers change units.
     pub fn update_a_values_rescaling(&mut self, values: &[f64]) -> Result<(), Error> {
         check_vec("A values", values, self.orig.a.val().len())?;
@@ -1197,7 +1204,7 @@ impl QpSolver {
         self.a.gather_values(self.orig.a.val());
         self.a.scale_columns(&self.scaling.d);
         self.scaling.rescale_rows(&mut self.a);
-        if !self.scaling.columns_balanced(&self.p, &self.a, 10.0) {
+        if !self.scaling.columns_balanced(&self.p, &self.a, BALANCE_SPREAD) {
             return self.rescale();
         }
         self.scale_row_bounds();
