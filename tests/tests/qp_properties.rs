@@ -369,16 +369,26 @@ proptest! {
     /// solve matches a cold one of the changed problem. (Unmoved, the rows made
     /// draws infeasible that the cold solve left undecided, seed
     /// 160835005523254889: CPLEX says infeasible, and so did the warm solve.)
+    /// The shrunk column's row and column of P shrink by the same factor first:
+    /// P's entries alone would keep it in balance.
     #[test]
     fn an_a_update_that_rescales_matches_a_cold_solve(
-        seed in any::<u64>(), n in 1usize..20, m in 1usize..20, shrink in prop_oneof![Just(1.0), Just(1e-3)],
+        seed in any::<u64>(), n in 1usize..20, m in 1usize..20, shrink in prop_oneof![Just(1.0f64), Just(1e-3)],
     ) {
         let pl = planted::feasible(seed, n, m, n);
-        let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
-        prop_assert_eq!(s.solve().status, Status::Optimal);
         let mut rng = planted::Rng::new(seed ^ 23);
-        let mut changed = pl.problem.clone();
         let shrunk = rng.below(n);
+        let mut base = pl.problem.clone();
+        let (pcols, prows) = (base.p.symbolic().col_ptr().to_vec(), base.p.symbolic().row_idx().to_vec());
+        for j in 0..n {
+            for q in pcols[j]..pcols[j + 1] {
+                let hits = usize::from(j == shrunk) + usize::from(prows[q] == shrunk);
+                base.p.val_mut()[q] *= shrink.powi(hits as i32);
+            }
+        }
+        let mut s = QpSolver::new(&base, Settings::default()).unwrap();
+        prop_assert_eq!(s.solve().status, Status::Optimal);
+        let mut changed = base.clone();
         let (cols, rows) = (changed.a.symbolic().col_ptr().to_vec(), changed.a.symbolic().row_idx().to_vec());
         let vals = changed.a.val_mut();
         for j in 0..n {
