@@ -359,6 +359,25 @@ proptest! {
     }
 }
 
+/// Every entry of A times a factor drawn from [0.5, 2), column `shrunk`'s also
+/// times `shrink`. With `keep`, each row's bounds move with that point's
+/// activity, so that it stays as feasible as it was.
+fn rescale_a_entries(p: &mut solver::QpProblem, rng: &mut planted::Rng, shrunk: usize, shrink: f64, keep: Option<&[f64]>) {
+    let (cols, rows) = (p.a.symbolic().col_ptr().to_vec(), p.a.symbolic().row_idx().to_vec());
+    let vals = p.a.val_mut();
+    for j in 0..cols.len() - 1 {
+        for q in cols[j]..cols[j + 1] {
+            let new = vals[q] * (rng.range(0.5, 2.0) * if j == shrunk { shrink } else { 1.0 });
+            if let Some(x) = keep {
+                let moved = (new - vals[q]) * x[j];
+                p.l[rows[q]] += moved;
+                p.u[rows[q]] += moved;
+            }
+            vals[q] = new;
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(100))]
 
@@ -389,17 +408,7 @@ proptest! {
         let mut s = QpSolver::new(&base, Settings::default()).unwrap();
         prop_assert_eq!(s.solve().status, Status::Optimal);
         let mut changed = base.clone();
-        let (cols, rows) = (changed.a.symbolic().col_ptr().to_vec(), changed.a.symbolic().row_idx().to_vec());
-        let vals = changed.a.val_mut();
-        for j in 0..n {
-            for q in cols[j]..cols[j + 1] {
-                let new = vals[q] * rng.range(0.5, 2.0) * if j == shrunk { shrink } else { 1.0 };
-                let moved = (new - vals[q]) * pl.x[j];
-                changed.l[rows[q]] += moved;
-                changed.u[rows[q]] += moved;
-                vals[q] = new;
-            }
-        }
+        rescale_a_entries(&mut changed, &mut rng, shrunk, shrink, Some(&pl.x));
         // Bounds first: the rescale must move them into the new row scale itself.
         s.update_bounds(Some(&changed.l), Some(&changed.u), None, None).unwrap();
         s.update_a_values_rescaling(changed.a.val()).unwrap();
@@ -505,6 +514,14 @@ fn known_failure_lps_whose_proximal_rounds_do_not_settle_at_a_degenerate_vertex(
     }
 }
 
+/// The end of a known failure whose infeasible problem a cold solve leaves
+/// undecided (`prover` proved it): fails once the cold solve decides.
+fn cold_solve_stays_undecided(changed: &solver::QpProblem, draw: &str, seed: u64, prover: &str) {
+    let status = QpSolver::new(changed, Settings::default()).unwrap().solve().status;
+    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
+    println!("KNOWN FAILURE {draw} seed {seed}: the cold solve of an infeasible problem ends in {status} ({prover} proves infeasibility)");
+}
+
 /// A draw of `warm_start_after_bound_update` (stop 24's random local runs; the
 /// code before that stop fails it the same way): with the rows shifted by −0.04
 /// the problem is infeasible, and the hot restart proves it, but a cold solve's
@@ -521,9 +538,7 @@ fn known_failure_a_cold_solve_whose_ray_diverges_is_undecided() {
     let changed = rows_shifted(&pl.problem, shift);
     s.update_bounds(Some(&changed.l), Some(&changed.u), None, None).unwrap();
     assert_eq!(s.solve().status, Status::PrimalInfeasible);
-    let status = QpSolver::new(&changed, Settings::default()).unwrap().solve().status;
-    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
-    println!("KNOWN FAILURE bound-update seed {seed}: the cold solve of an infeasible problem ends in {status} (the hot restart proves infeasibility)");
+    cold_solve_stays_undecided(&changed, "bound-update", seed, "the hot restart");
 }
 
 /// A first draw of `an_a_update_that_rescales_matches_a_cold_solve`, from before
@@ -539,22 +554,14 @@ fn known_failure_a_cold_solve_of_a_shrunk_column_is_undecided() {
     let (n, m) = (9, 7);
     let pl = planted::feasible(seed, n, m, n);
     let mut rng = planted::Rng::new(seed ^ 23);
-    let mut changed = pl.problem.clone();
     let shrunk = rng.below(n);
-    let cols = changed.a.symbolic().col_ptr().to_vec();
-    let vals = changed.a.val_mut();
-    for j in 0..n {
-        for v in &mut vals[cols[j]..cols[j + 1]] {
-            *v *= rng.range(0.5, 2.0) * if j == shrunk { 1e-3 } else { 1.0 };
-        }
-    }
+    let mut changed = pl.problem.clone();
+    rescale_a_entries(&mut changed, &mut rng, shrunk, 1e-3, None);
     let mut s = QpSolver::new(&pl.problem, Settings::default()).unwrap();
     assert_eq!(s.solve().status, Status::Optimal);
     s.update_a_values_rescaling(changed.a.val()).unwrap();
     assert_eq!(s.solve().status, Status::PrimalInfeasible);
-    let status = QpSolver::new(&changed, Settings::default()).unwrap().solve().status;
-    assert_eq!(status, Status::NumericalError, "the cold solve decides now: remove this known failure");
-    println!("KNOWN FAILURE shrunk-column seed {seed}: the cold solve of an infeasible problem ends in {status} (the row-rescaled update proves infeasibility)");
+    cold_solve_stays_undecided(&changed, "shrunk-column", seed, "the row-rescaled update");
 }
 
 /// A draw of `frozen_columns_match_a_cold_solve` (seed 6012675578385464713, n 19,

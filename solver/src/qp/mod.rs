@@ -2561,7 +2561,12 @@ mod tests {
     /// min ½‖x‖² over x0 + x1 ≥ 1.2 and x0 + x1 + x2 ≥ 1.5: both rows active at
     /// x = (0.6, 0.6, 0.3), objective 0.405.
     fn two_rows_through_x0_x1() -> QpProblem {
-        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1.0)]).unwrap();
+        two_rows_with_x2_weight(1.0)
+    }
+
+    /// [`two_rows_through_x0_x1`] with ½·w·x2² for x2's cost (any w > 0 leaves x as it is).
+    fn two_rows_with_x2_weight(w: f64) -> QpProblem {
+        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, w)]).unwrap();
         let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
         let inf = f64::INFINITY;
         QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap()
@@ -2574,10 +2579,7 @@ mod tests {
     /// x = (0.6, 0.6, 0.3), both rows active. x2's scale comes from its A entry.
     #[test]
     fn an_a_update_rescales_the_rows_or_everything() {
-        let p = csc_from_triplets(3, 3, &[(0, 0, 1.0), (1, 1, 1.0), (2, 2, 1e-6)]).unwrap();
-        let a = csc_from_triplets(2, 3, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)]).unwrap();
-        let inf = f64::INFINITY;
-        let prob = QpProblem::new(p, vec![0.0; 3], 0.0, a, vec![1.2, 1.5], vec![inf, inf], vec![-inf; 3], vec![inf; 3]).unwrap();
+        let prob = two_rows_with_x2_weight(1e-6);
         let close = |x: &[f64], want: [f64; 3]| x.iter().zip(want).all(|(v, w)| (v - w).abs() < 1e-7);
         let mut s = QpSolver::new(&prob, Settings::default()).unwrap();
         assert!(close(&s.solve().x, [0.6, 0.6, 0.3]));
